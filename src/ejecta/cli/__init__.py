@@ -1,0 +1,39 @@
+"""The ``ejecta`` command line: parses options, loads a config, calls the API. Nothing else.
+
+Each room's sub-commands live in their own module here and are mounted below.
+"""
+
+from __future__ import annotations
+
+import typer
+
+from ejecta import __version__
+
+app = typer.Typer(
+    name="ejecta",
+    help="Design and simulate missions that capture particles ejected by active asteroids.",
+    no_args_is_help=True,
+    add_completion=False,
+)
+
+
+def _version_callback(value: bool) -> None:
+    if value:
+        typer.echo(f"ejecta {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _main(
+    version: bool = typer.Option(
+        False, "--version", callback=_version_callback, is_eager=True, help="Print the version."
+    ),
+) -> None:
+    """ejecta command line."""
+
+
+# Sub-command groups, one module per room (each defines ``app = typer.Typer(...)``).
+# Keep this list sorted; add one line per room.
+from ejecta.cli import body as _body  # noqa: E402
+
+app.add_typer(_body.app, name="body")

@@ -1,0 +1,91 @@
+"""Scenario files: TOML validated by pydantic v2 models.
+
+Each room defines the models of its own scenario section (``environment.config``,
+``nav.config`` ...) on top of :class:`StrictModel`; this module holds the shared base and the
+loader, so every scenario file fails the same way: an error that names the offending key.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from typing import Any, TypeVar
+
+from pydantic import BaseModel, ConfigDict, ValidationError
+
+M = TypeVar("M", bound=BaseModel)
+
+
+class ConfigError(ValueError):
+    """A scenario file or option is invalid; the message names the key and the problem."""
+
+
+class StrictModel(BaseModel):
+    """Base of every scenario model: unknown keys are errors, values are validated on assignment."""
+
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False)
+
+
+def _format_validation_error(err: ValidationError, source: str) -> str:
+    lines = [f"invalid scenario {source}:"]
+    for e in err.errors():
+        key = ".".join(str(p) for p in e["loc"]) or "<root>"
+        msg = e["msg"]
+        if e["type"] == "extra_forbidden":
+            msg = "unknown key"
+        lines.append(f"  {key}: {msg} (got {e.get('input')!r})")
+    return "\n".join(lines)
+
+
+def validate_config(model: type[M], data: dict[str, Any], source: str = "<dict>") -> M:
+    """Validate a mapping against a scenario model.
+
+    Parameters
+    ----------
+    model : type
+        A :class:`StrictModel` subclass.
+    data : dict
+        The parsed mapping (for example from TOML).
+    source : str
+        Where the data came from, for the error message.
+
+    Raises
+    ------
+    ConfigError
+        Naming every offending key (dotted path) and why.
+    """
+    try:
+        return model.model_validate(data)
+    except ValidationError as err:
+        raise ConfigError(_format_validation_error(err, source)) from None
+
+
+def load_toml(path: str | Path, model: type[M], section: str | None = None) -> M:
+    """Read a TOML scenario file and validate it (or one top-level table of it).
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML file.
+    model : type
+        The pydantic model to validate against.
+    section : str, optional
+        Validate only this top-level table (for example ``"environment"``).
+
+    Raises
+    ------
+    ConfigError
+        If the file is missing, is not valid TOML, lacks ``section`` or fails validation.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"scenario file not found: {path}")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as err:
+        raise ConfigError(f"scenario file {path} is not valid TOML: {err}") from None
+    if section is not None:
+        if section not in data:
+            raise ConfigError(f"scenario file {path} has no [{section}] table")
+        data = data[section]
+    return validate_config(model, data, source=str(path))
