@@ -1,0 +1,249 @@
+"""Exterior spherical-harmonic gravity and harmonic coefficients of a constant-density polyhedron.
+
+Field (Montenbruck & Gill 2000, "Satellite Orbits", sec. 3.2, eqs. 3.29-3.33): with unnormalised
+coefficients C_nm, S_nm and the Cunningham functions
+
+    V_nm = (R/r)^(n+1) P_nm(sin phi) cos(m lambda),  W_nm = (R/r)^(n+1) P_nm(sin phi) sin(m lambda)
+
+built by Cartesian recursions (no trigonometry, no pole singularity), U = GM/R sum (C V + S W)
+and the acceleration is the M&G eq. 3.33 combination of degree n+1 functions. The series
+converges outside the Brillouin sphere (r > max vertex radius) only.
+
+Coefficients: for a body of mass M and constant density the unnormalised coefficients are
+
+    C_nm + i S_nm = (2 - delta_m0) (n-m)!/(n+m)! / (V R^n) * integral_V Q_nm dV
+
+with the regular solid harmonics Q_nm = r^n P_nm(sin phi) e^{i m lambda}, polynomials of degree n
+in (x, y, z) obeying Q_mm = (2m-1)(x + i y) Q_{m-1,m-1}, Q_{m+1,m} = (2m+1) z Q_mm,
+(n-m) Q_nm = (2n-1) z Q_{n-1,m} - (n+m-1) r^2 Q_{n-2,m} (from the Legendre recurrences). The
+volume integral is taken over the signed tetrahedra (origin, v0, v1, v2) with a collapsed
+(Stroud conical-product) Gauss-Jacobi rule that is exact for polynomials of degree
+2q - 1 >= n, so the coefficients are exact to rounding. Fully normalised values follow from
+C_bar = C / N_nm with N_nm = sqrt((2 - delta_m0)(2n + 1)(n-m)!/(n+m)!) (Kaula 1966).
+
+Kernel data: ``(mu, R, C, S)`` with C, S (N+1, N+1) unnormalised; degree N = C.shape[0] - 1.
+"""
+
+import math
+
+import numpy as np
+from numba import get_num_threads, njit, prange
+
+
+@njit(cache=True, fastmath=True)
+def _cunningham(r: np.ndarray, rref: float, nmax: int, v: np.ndarray, w: np.ndarray) -> None:
+    x, y, z = r[0], r[1], r[2]
+    r2 = x * x + y * y + z * z
+    rho = rref * rref / r2
+    x0 = x * rref / r2
+    y0 = y * rref / r2
+    z0 = z * rref / r2
+    v[0, 0] = rref / math.sqrt(r2)
+    w[0, 0] = 0.0
+    for m in range(nmax + 1):
+        if m > 0:
+            v[m, m] = (2 * m - 1) * (x0 * v[m - 1, m - 1] - y0 * w[m - 1, m - 1])
+            w[m, m] = (2 * m - 1) * (x0 * w[m - 1, m - 1] + y0 * v[m - 1, m - 1])
+        if m + 1 <= nmax:
+            v[m + 1, m] = (2 * m + 1) * z0 * v[m, m]
+            w[m + 1, m] = (2 * m + 1) * z0 * w[m, m]
+        for n in range(m + 2, nmax + 1):
+            c1 = (2 * n - 1) / (n - m)
+            c2 = (n + m - 1) / (n - m)
+            v[n, m] = c1 * z0 * v[n - 1, m] - c2 * rho * v[n - 2, m]
+            w[n, m] = c1 * z0 * w[n - 1, m] - c2 * rho * w[n - 2, m]
+
+
+@njit(cache=True, fastmath=True)
+def accel_potential_at(r: np.ndarray, data: tuple, out: np.ndarray) -> float:
+    """Acceleration (3,) [m/s^2] into ``out`` and U [m^2/s^2] (M&G 2000 eqs. 3.31, 3.33)."""
+    mu, rref, cc, ss = data
+    nmax = cc.shape[0] - 1
+    v = np.empty((nmax + 2, nmax + 2))
+    w = np.empty((nmax + 2, nmax + 2))
+    _cunningham(r, rref, nmax + 1, v, w)
+    ax = 0.0
+    ay = 0.0
+    az = 0.0
+    u = 0.0
+    for n in range(nmax + 1):
+        for m in range(n + 1):
+            c = cc[n, m]
+            s = ss[n, m]
+            u += c * v[n, m] + s * w[n, m]
+            if m == 0:
+                ax -= c * v[n + 1, 1]
+                ay -= c * w[n + 1, 1]
+            else:
+                fac = (n - m + 2) * (n - m + 1)
+                ax += 0.5 * (
+                    (-c * v[n + 1, m + 1] - s * w[n + 1, m + 1])
+                    + fac * (c * v[n + 1, m - 1] + s * w[n + 1, m - 1])
+                )
+                ay += 0.5 * (
+                    (-c * w[n + 1, m + 1] + s * v[n + 1, m + 1])
+                    + fac * (-c * w[n + 1, m - 1] + s * v[n + 1, m - 1])
+                )
+            az += (n - m + 1) * (-c * v[n + 1, m] - s * w[n + 1, m])
+    k = mu / (rref * rref)
+    out[0] = k * ax
+    out[1] = k * ay
+    out[2] = k * az
+    return mu / rref * u
+
+
+@njit(cache=True, fastmath=True)
+def accel_into(r: np.ndarray, data: tuple, out: np.ndarray) -> None:
+    """Acceleration grad U (3,) [m/s^2] at body-fixed r (3,) [m] (kernel convention)."""
+    accel_potential_at(r, data, out)
+
+
+@njit(cache=True, fastmath=True)
+def potential_at(r: np.ndarray, data: tuple) -> float:
+    """Potential U [m^2/s^2] at body-fixed r (3,) [m] (kernel convention)."""
+    tmp = np.empty(3)
+    return accel_potential_at(r, data, tmp)
+
+
+@njit(cache=True, parallel=True)
+def accel_potential_batch(p: np.ndarray, data: tuple, a: np.ndarray, u: np.ndarray) -> None:
+    """Accelerations (N,3) and potentials (N,) at points p (N,3), parallel over points."""
+    for k in prange(p.shape[0]):
+        u[k] = accel_potential_at(p[k], data, a[k])
+
+
+# ----------------------------------------------------------------------------------------------
+# Coefficients from a polyhedron
+# ----------------------------------------------------------------------------------------------
+
+
+def tetrahedron_rule(q: int) -> tuple[np.ndarray, np.ndarray]:
+    """Conical-product Gauss-Jacobi rule on the unit tetrahedron, exact to degree 2q - 1.
+
+    Collapsed coordinates (Stroud 1971, "Approximate calculation of multiple integrals", sec.
+    2.7): xi = a, eta = b (1 - a), zeta = c (1 - a)(1 - b) with Jacobian (1 - a)^2 (1 - b).
+
+    Returns
+    -------
+    bary : (q^3, 3) ndarray
+        Coordinates (xi, eta, zeta) of the nodes (the fourth barycentric is 1 - sum).
+    weights : (q^3,) ndarray
+        Summing to 1/6, the unit tetrahedron's volume.
+    """
+    from scipy.special import roots_jacobi
+
+    def rule01(alpha: float) -> tuple[np.ndarray, np.ndarray]:
+        # weight (1 - t)^alpha on [0, 1]
+        x, wt = roots_jacobi(q, alpha, 0.0)
+        return 0.5 * (1.0 + x), wt * 0.5 ** (alpha + 1.0)
+
+    a, wa = rule01(2.0)
+    b, wb = rule01(1.0)
+    c, wc = rule01(0.0)
+    aa, bb, cc = np.meshgrid(a, b, c, indexing="ij")
+    w = (wa[:, None, None] * wb[None, :, None] * wc[None, None, :]).reshape(-1)
+    xi = aa.reshape(-1)
+    eta = (bb * (1.0 - aa)).reshape(-1)
+    zeta = (cc * (1.0 - aa) * (1.0 - bb)).reshape(-1)
+    return np.stack([xi, eta, zeta], axis=1), w
+
+
+@njit(cache=True, parallel=True)
+def _solid_harmonic_integrals(
+    verts: np.ndarray,
+    faces: np.ndarray,
+    rref: float,
+    nmax: int,
+    bary: np.ndarray,
+    wq: np.ndarray,
+    nchunks: int,
+) -> tuple:
+    nf = faces.shape[0]
+    re_acc = np.zeros((nchunks, nmax + 1, nmax + 1))
+    im_acc = np.zeros((nchunks, nmax + 1, nmax + 1))
+    chunk = (nf + nchunks - 1) // nchunks
+    for ch in prange(nchunks):
+        qr = np.zeros((nmax + 1, nmax + 1))
+        qi = np.zeros((nmax + 1, nmax + 1))
+        for f in range(ch * chunk, min(nf, (ch + 1) * chunk)):
+            a = verts[faces[f, 0]] / rref
+            b = verts[faces[f, 1]] / rref
+            c = verts[faces[f, 2]] / rref
+            det = (
+                a[0] * (b[1] * c[2] - b[2] * c[1])
+                - a[1] * (b[0] * c[2] - b[2] * c[0])
+                + a[2] * (b[0] * c[1] - b[1] * c[0])
+            )
+            for k in range(wq.shape[0]):
+                x = bary[k, 0] * a[0] + bary[k, 1] * b[0] + bary[k, 2] * c[0]
+                y = bary[k, 0] * a[1] + bary[k, 1] * b[1] + bary[k, 2] * c[1]
+                z = bary[k, 0] * a[2] + bary[k, 1] * b[2] + bary[k, 2] * c[2]
+                r2 = x * x + y * y + z * z
+                wk = wq[k] * det  # weights sum to 1/6; det = 6 x signed volume
+                for m in range(nmax + 1):
+                    if m == 0:
+                        qr[0, 0] = 1.0
+                        qi[0, 0] = 0.0
+                    else:
+                        pr = qr[m - 1, m - 1]
+                        pi = qi[m - 1, m - 1]
+                        qr[m, m] = (2 * m - 1) * (x * pr - y * pi)
+                        qi[m, m] = (2 * m - 1) * (x * pi + y * pr)
+                    if m + 1 <= nmax:
+                        qr[m + 1, m] = (2 * m + 1) * z * qr[m, m]
+                        qi[m + 1, m] = (2 * m + 1) * z * qi[m, m]
+                    for n in range(m + 2, nmax + 1):
+                        c1 = (2 * n - 1) / (n - m)
+                        c2 = (n + m - 1) / (n - m)
+                        qr[n, m] = c1 * z * qr[n - 1, m] - c2 * r2 * qr[n - 2, m]
+                        qi[n, m] = c1 * z * qi[n - 1, m] - c2 * r2 * qi[n - 2, m]
+                    for n in range(m, nmax + 1):
+                        re_acc[ch, n, m] += wk * qr[n, m]
+                        im_acc[ch, n, m] += wk * qi[n, m]
+    return re_acc.sum(axis=0), im_acc.sum(axis=0)
+
+
+def normalisation(nmax: int) -> np.ndarray:
+    """N_nm = sqrt((2 - delta_m0)(2n + 1)(n - m)!/(n + m)!) (Kaula 1966), (nmax+1, nmax+1).
+
+    Entries with m > n are set to 1 so that dividing coefficient arrays by it is safe.
+    """
+    out = np.ones((nmax + 1, nmax + 1))
+    for n in range(nmax + 1):
+        for m in range(n + 1):
+            lg = math.lgamma(n - m + 1) - math.lgamma(n + m + 1)
+            out[n, m] = math.sqrt((1.0 if m == 0 else 2.0) * (2 * n + 1) * math.exp(lg))
+    return out
+
+
+def polyhedron_coefficients(
+    verts: np.ndarray, faces: np.ndarray, nmax: int, rref: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Unnormalised C_nm, S_nm (nmax+1, nmax+1) of a constant-density polyhedron about the origin.
+
+    Exact (to rounding) volume integration of the regular solid harmonics over signed
+    tetrahedra; see the module docstring. ``verts`` [m] should be centred on the centre of mass
+    (then C_1m = S_1m = 0).
+    """
+    q = nmax // 2 + 1  # 2q - 1 >= nmax
+    bary, wq = tetrahedron_rule(q)
+    nchunks = max(1, min(4 * get_num_threads(), len(faces)))
+    re, im = _solid_harmonic_integrals(
+        np.ascontiguousarray(verts, dtype=np.float64),
+        np.ascontiguousarray(faces, dtype=np.int64),
+        float(rref),
+        int(nmax),
+        bary,
+        wq,
+        nchunks,
+    )
+    vol = re[0, 0]
+    c = np.zeros((nmax + 1, nmax + 1))
+    s = np.zeros((nmax + 1, nmax + 1))
+    for n in range(nmax + 1):
+        for m in range(n + 1):
+            lg = math.lgamma(n - m + 1) - math.lgamma(n + m + 1)
+            k = (1.0 if m == 0 else 2.0) * math.exp(lg) / vol
+            c[n, m] = k * re[n, m]
+            s[n, m] = k * im[n, m]
+    return c, s

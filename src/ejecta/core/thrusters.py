@@ -1,0 +1,270 @@
+"""Thruster-set kernels: exact command-ball radii of the attainable (zonotope) set.
+
+The thrusts ``x_i in [0, 1]`` (fractions of a reference maximum) map to the normalised wrench
+``w = A x`` with columns ``a_i = (F_i / F_ref) [u_i ; (r_i x u_i) / R]``. The attainable set is the
+zonotope ``Z = sum_i [0, a_i]``. Its facets are parallel to hyperplanes spanned by 5 linearly
+independent columns (Durham 1993, JGCD 16(2) 330-336, the attainable moment set; Bodson 2002), so
+the radius of the largest origin-centred ball inside ``Z`` is
+
+    r = min over 5-subsets S of rank 5, sign s, of  h(s n_S),   h(n) = sum_i max(0, n . a_i)
+
+where ``n_S`` is the unit normal of the hyperplane through the columns of ``S``. Removing column j
+(a failed thruster) only removes its term from ``h``, so every single-failure radius comes out of
+the same pass. Any extra unit direction only adds a value ``>= r``, so a numerically doubtful
+subset is harmless to include; only the true facet normals must not be skipped.
+
+Plain float64 arrays, no classes, no units.
+"""
+
+from __future__ import annotations
+
+from itertools import combinations
+
+import numpy as np
+from numba import njit, prange
+
+# Below this |n_S| / prod |a_i| a 5-subset is treated as rank-deficient (no facet).
+_DEGENERATE = 1e-10
+# Value of the "k-th largest projection" when fewer than k columns are off the hyperplane.
+_NO_COLUMN = -2.0
+
+_SUBSET_CACHE: dict[tuple[int, int], np.ndarray] = {}
+
+
+def subsets(n: int, k: int = 5) -> np.ndarray:
+    """All k-subsets of range(n) as an (C(n,k), k) int64 array (cached)."""
+    key = (n, k)
+    if key not in _SUBSET_CACHE:
+        if n < k:
+            _SUBSET_CACHE[key] = np.zeros((0, k), dtype=np.int64)
+        else:
+            _SUBSET_CACHE[key] = np.array(list(combinations(range(n), k)), dtype=np.int64)
+    return _SUBSET_CACHE[key]
+
+
+@njit(cache=True)
+def _normal_of(A: np.ndarray, s: np.ndarray, out: np.ndarray) -> bool:
+    """Unit normal of the hyperplane through columns ``A[:, s]`` (6x5) by cofactors.
+
+    Returns False when the columns are (numerically) rank-deficient.
+    """
+    m = np.empty((5, 5))
+    scale = 1.0
+    for c in range(5):
+        nc = 0.0
+        for r in range(6):
+            nc += A[r, s[c]] * A[r, s[c]]
+        scale *= np.sqrt(nc)
+    if scale == 0.0:
+        return False
+    norm2 = 0.0
+    for k in range(6):
+        rr = 0
+        for r in range(6):
+            if r == k:
+                continue
+            for c in range(5):
+                m[rr, c] = A[r, s[c]]
+            rr += 1
+        d = np.linalg.det(m)
+        if k % 2 == 1:
+            d = -d
+        out[k] = d
+        norm2 += d * d
+    nrm = np.sqrt(norm2)
+    if nrm < _DEGENERATE * scale:
+        return False
+    for k in range(6):
+        out[k] /= nrm
+    return True
+
+
+@njit(cache=True)
+def radius_stats(A: np.ndarray, subs: np.ndarray) -> tuple:
+    """Exact nominal and single-failure command-ball radii of ``Z = A [0,1]^N``.
+
+    Parameters
+    ----------
+    A : (6, N) float64
+        Normalised wrench columns (force in units of F_ref, torque in F_ref R).
+    subs : (S, 5) int64
+        All 5-subsets of range(N) (from :func:`subsets`).
+
+    Returns
+    -------
+    r_nom : float
+        Radius of the largest origin-centred ball inside Z (0 if not positively spanning).
+    r_fail : (N,) float64
+        The same with column j removed, for each j.
+    margin1, margin2 : float
+        min over facet hyperplanes and sides of the largest / second-largest signed projection of
+        the off-hyperplane columns. ``margin1 > 0`` iff positive spanning and ``margin2 > 0`` iff
+        positive 2-spanning (single-failure tolerance, Marcus 1984); negative values measure how
+        far a layout is from it, which the design search uses as a graded penalty.
+    """
+    N = A.shape[1]
+    S = subs.shape[0]
+    nvec = np.empty(6)
+    p = np.empty(N)
+    on = np.zeros(N, dtype=np.bool_)
+    r_nom = np.inf
+    r_fail = np.full(N, np.inf)
+    margin1 = np.inf
+    margin2 = np.inf
+    for si in range(S):
+        s = subs[si]
+        if not _normal_of(A, s, nvec):
+            continue
+        for i in range(N):
+            on[i] = False
+        for c in range(5):
+            on[s[c]] = True
+        hp = 0.0
+        hm = 0.0
+        b1p = _NO_COLUMN
+        b2p = _NO_COLUMN
+        b1m = _NO_COLUMN
+        b2m = _NO_COLUMN
+        for i in range(N):
+            if on[i]:
+                p[i] = 0.0
+                continue
+            v = 0.0
+            for r in range(6):
+                v += nvec[r] * A[r, i]
+            p[i] = v
+            if v > 0.0:
+                hp += v
+            else:
+                hm -= v
+            if v > b1p:
+                b2p = b1p
+                b1p = v
+            elif v > b2p:
+                b2p = v
+            if -v > b1m:
+                b2m = b1m
+                b1m = -v
+            elif -v > b2m:
+                b2m = -v
+        r_nom = min(r_nom, hp, hm)
+        margin1 = min(margin1, b1p, b1m)
+        margin2 = min(margin2, b2p, b2m)
+        for j in range(N):
+            if on[j]:
+                continue
+            v = p[j]
+            rj = min(hp - max(v, 0.0), hm - max(-v, 0.0))
+            if rj < r_fail[j]:
+                r_fail[j] = rj
+    # No facet at all means rank < 5: nothing is attainable in some directions.
+    if r_nom == np.inf:
+        r_nom = 0.0
+    if margin1 == np.inf:
+        margin1 = _NO_COLUMN
+        margin2 = _NO_COLUMN
+    for j in range(N):
+        if r_fail[j] == np.inf:
+            r_fail[j] = 0.0
+        r_fail[j] = max(r_fail[j], 0.0)
+    return max(r_nom, 0.0), r_fail, margin1, margin2
+
+
+@njit(cache=True, parallel=True)
+def radius_stats_batch(As: np.ndarray, subs: np.ndarray) -> tuple:
+    """:func:`radius_stats` over a population ``As`` (P, 6, N) -> (P,), (P, N), (P,), (P,)."""
+    P = As.shape[0]
+    N = As.shape[2]
+    r_nom = np.empty(P)
+    r_fail = np.empty((P, N))
+    m1 = np.empty(P)
+    m2 = np.empty(P)
+    for k in prange(P):
+        a, b, c, d = radius_stats(As[k], subs)
+        r_nom[k] = a
+        r_fail[k, :] = b
+        m1[k] = c
+        m2[k] = d
+    return r_nom, r_fail, m1, m2
+
+
+@njit(cache=True)
+def layout_columns(
+    pos: np.ndarray, dirs: np.ndarray, fmax: np.ndarray, f_ref: float, radius: float
+) -> np.ndarray:
+    """Normalised wrench columns (6, N): ``(F_i/F_ref) [u_i ; (r_i x u_i)/R]``."""
+    N = pos.shape[0]
+    A = np.empty((6, N))
+    for i in range(N):
+        ux, uy, uz = dirs[i, 0], dirs[i, 1], dirs[i, 2]
+        rx, ry, rz = pos[i, 0], pos[i, 1], pos[i, 2]
+        k = fmax[i] / f_ref
+        A[0, i] = k * ux
+        A[1, i] = k * uy
+        A[2, i] = k * uz
+        A[3, i] = k * (ry * uz - rz * uy) / radius
+        A[4, i] = k * (rz * ux - rx * uz) / radius
+        A[5, i] = k * (rx * uy - ry * ux) / radius
+    return A
+
+
+@njit(cache=True)
+def failure_terms(A: np.ndarray, subs: np.ndarray, objective: int) -> np.ndarray:
+    """Every candidate value whose minimum is the (failure) command-ball radius.
+
+    ``objective = 0``: terms ``h_{-j}(s n_S)`` for facet S, side s and failed column j not in S
+    (shape (S, 2, N); ``inf`` where j is in S or S is degenerate); the worst single-failure radius
+    is their minimum. ``objective = 1``: the nominal terms ``h(s n_S)`` in ``[:, :, 0]`` (others
+    ``inf``). Each term is a smooth function of the layout away from degeneracy, which the design
+    search's sequential linear programming uses (minimax by linearised active terms).
+    """
+    N = A.shape[1]
+    S = subs.shape[0]
+    out = np.full((S, 2, N), np.inf)
+    nvec = np.empty(6)
+    p = np.empty(N)
+    on = np.zeros(N, dtype=np.bool_)
+    for si in range(S):
+        s = subs[si]
+        if not _normal_of(A, s, nvec):
+            continue
+        for i in range(N):
+            on[i] = False
+        for c in range(5):
+            on[s[c]] = True
+        hp = 0.0
+        hm = 0.0
+        for i in range(N):
+            if on[i]:
+                p[i] = 0.0
+                continue
+            v = 0.0
+            for r in range(6):
+                v += nvec[r] * A[r, i]
+            p[i] = v
+            if v > 0.0:
+                hp += v
+            else:
+                hm -= v
+        if objective == 1:
+            out[si, 0, 0] = hp
+            out[si, 1, 0] = hm
+            continue
+        for j in range(N):
+            if on[j]:
+                continue
+            out[si, 0, j] = hp - max(p[j], 0.0)
+            out[si, 1, j] = hm - max(-p[j], 0.0)
+    return out
+
+
+@njit(cache=True, parallel=True)
+def failure_terms_batch(As: np.ndarray, subs: np.ndarray, objective: int) -> np.ndarray:
+    """:func:`failure_terms` over a batch ``As`` (P, 6, N) -> (P, S*2*N) flattened terms."""
+    P = As.shape[0]
+    N = As.shape[2]
+    S = subs.shape[0]
+    out = np.empty((P, S * 2 * N))
+    for k in prange(P):
+        out[k, :] = failure_terms(As[k], subs, objective).ravel()
+    return out

@@ -1,0 +1,744 @@
+"""Particle propagation near a small body: equations of motion, batch propagation with events.
+
+Equations of motion (see :mod:`ejecta.core.integrators` for the formulas) in the body-centred
+inertial frame N (``frame="inertial"``, the default) or in the body-fixed rotating frame B
+(``frame="rotating"``), under any gravity model of the body (evaluated in B through the model's
+numba kernel), the body's spin (uniform, optionally with the spin-up ``spin_accel``), and optionally
+solar radiation pressure on a sphere and the solar tide, with the Sun from the body's heliocentric
+orbit (:mod:`ejecta.ephemeris`).
+
+Events: impact on the polyhedral surface (landing facet, planetocentric latitude/longitude, time
+located on the dense output), escape (positive two-body energy beyond ``escape_radius``), end
+time. Numerics: DOP853 in numba with SciPy's step control, so ``rtol``/``atol`` mean what they mean
+for ``scipy.integrate.solve_ivp(method="DOP853")``.
+
+Frames and times: N coincides with B at t = 0 (not at ``t0``), so states at ``t0 != 0`` are in N
+axes rotated by theta(t0) from B. ``t_max`` is an absolute end time on the same clock as ``t0``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import math
+import os
+import sys
+import threading
+import weakref
+from dataclasses import dataclass, field
+from enum import IntEnum
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import numba
+import numpy as np
+
+from ejecta.constants._body import AU, C_LIGHT, GM_SUN, SOLAR_FLUX_1AU
+from ejecta.core import integrators as _integ_template
+from ejecta.core import surface as _surface
+
+__all__ = [
+    "Outcome",
+    "PropagationResult",
+    "SolarRadiationPressure",
+    "eom",
+    "integrator_for",
+    "jacobi_constant",
+    "propagate",
+    "propagate_batch",
+    "surface_grid",
+]
+
+
+class Outcome(IntEnum):
+    """How a propagation ended."""
+
+    TIMEOUT = 0
+    IMPACT = 1
+    ESCAPE = 2
+
+
+class Status(IntEnum):
+    """Integration health of one particle (independent of the physical outcome)."""
+
+    OK = 0
+    MAX_STEPS = 1
+    STEP_TOO_SMALL = 2
+    START_INSIDE = 3
+
+
+@dataclass(frozen=True)
+class SolarRadiationPressure:
+    """Cannonball SRP on spherical particles.
+
+    a = Cr * (Phi_1au / c) * (AU / d)^2 * A/m, directed away from the Sun, with A/m = 3 / (2 rho D)
+    for a sphere (Montenbruck & Gill 2000, *Satellite Orbits*, Eq. 3.75).
+
+    Parameters
+    ----------
+    diameter : float or (N,) array
+        Particle diameter [m], > 0.
+    density : float or (N,) array
+        Particle bulk density [kg/m^3], > 0.
+    cr : float
+        Radiation-pressure coefficient, 1 <= Cr <= 2 (1: black body, the default; Bennu's
+        particles are dark, albedo ~0.044).
+    """
+
+    diameter: Any
+    density: Any
+    cr: float = 1.0
+
+    def k_1au(self, n: int) -> np.ndarray:
+        """SRP acceleration at 1 au for n particles -> (n,) [m/s^2]."""
+        d = np.broadcast_to(np.asarray(self.diameter, dtype=np.float64), (n,))
+        rho = np.broadcast_to(np.asarray(self.density, dtype=np.float64), (n,))
+        if not (np.all(np.isfinite(d)) and np.all(d > 0)):
+            raise ValueError("srp.diameter must be finite and > 0 [m]")
+        if not (np.all(np.isfinite(rho)) and np.all(rho > 0)):
+            raise ValueError("srp.density must be finite and > 0 [kg/m^3]")
+        if not (1.0 <= self.cr <= 2.0):
+            raise ValueError(f"srp.cr must lie in [1, 2], got {self.cr}")
+        return self.cr * (SOLAR_FLUX_1AU / C_LIGHT) * 3.0 / (2.0 * rho * d)
+
+
+@dataclass
+class PropagationResult:
+    """Outcome of :func:`propagate_batch` for N particles (see the contract in the docs).
+
+    Attributes
+    ----------
+    outcome : (N,) int8 (``Outcome``)
+    t_end : (N,) [s] time of the event, or t_max
+    r_end_N, v_end_N : (N, 3) inertial state at t_end [m, m/s]
+    r_end_B : (N, 3) body-fixed position at t_end [m]
+    impact_facet : (N,) int64, -1 where no impact
+    impact_lat_deg, impact_lon_deg : (N,) planetocentric landing site [deg] (0 where no impact)
+    max_radius : (N,) largest |r| over the step ends [m]
+    revolutions : (N,) inertial angle swept about the body centre / 2 pi
+    trajectories : (N, T, 3) inertial positions at ``output_times`` [m]
+    states : (N, T, 6) inertial states at ``output_times``
+    valid : (N, T) bool, False after the event (or before t0)
+    output_times : (T,) [s]
+    n_steps : (N,) accepted steps; status : (N,) int8 ``Status``
+    """
+
+    outcome: np.ndarray
+    t_end: np.ndarray
+    r_end_N: np.ndarray
+    v_end_N: np.ndarray
+    r_end_B: np.ndarray
+    impact_facet: np.ndarray
+    impact_lat_deg: np.ndarray
+    impact_lon_deg: np.ndarray
+    max_radius: np.ndarray
+    revolutions: np.ndarray
+    trajectories: np.ndarray
+    states: np.ndarray
+    valid: np.ndarray
+    output_times: np.ndarray
+    n_steps: np.ndarray
+    status: np.ndarray
+    info: dict = field(default_factory=dict)
+
+    @property
+    def n(self) -> int:
+        """Number of particles."""
+        return int(self.outcome.shape[0])
+
+    @property
+    def impacted(self) -> np.ndarray:
+        """(N,) bool mask of impacts."""
+        return self.outcome == Outcome.IMPACT
+
+    @property
+    def escaped(self) -> np.ndarray:
+        """(N,) bool mask of escapes."""
+        return self.outcome == Outcome.ESCAPE
+
+
+# ----------------------------------------------------------------------------------------------
+# Cached integrators per gravity kernel (see ejecta.core.integrators: the template mechanism)
+
+_TEMPLATE_LINE = "from ejecta.core.point_mass import accel_into as _gravity_accel  # GRAVITY-KERNEL-LINE"
+_INTEGRATORS: dict[int, ModuleType] = {}
+_LOCK = threading.Lock()
+
+
+def _cache_dir() -> Path:
+    env = os.environ.get("EJECTA_CACHE_DIR")
+    base = Path(env) if env else Path.home() / ".cache" / "ejecta"
+    return base / "integrators"
+
+
+def _source_of(module_name: str) -> str:
+    spec = importlib.util.find_spec(module_name)
+    if spec is None or spec.origin is None:
+        return ""
+    try:
+        return Path(spec.origin).read_text()
+    except OSError:
+        return ""
+
+
+def integrator_for(kernel: Any) -> ModuleType:
+    """The integrator module compiled for a gravity kernel (numba dispatcher).
+
+    The template :mod:`ejecta.core.integrators` names its gravity kernel in one import line; this
+    writes a copy with that line pointing at ``kernel`` (found by module and name) to
+    ``$EJECTA_CACHE_DIR/integrators/`` (default ``~/.cache/ejecta``), keyed by a hash of every
+    source it depends on, and imports it, so numba's on-disk cache works across processes (a
+    dispatcher passed as an argument would recompile in every process).
+
+    Raises
+    ------
+    TypeError
+        If ``kernel`` is not an importable module-level numba function.
+    """
+    key = id(kernel)
+    mod = _INTEGRATORS.get(key)
+    if mod is not None:
+        return mod
+    py = getattr(kernel, "py_func", None)
+    if py is None:
+        raise TypeError(f"gravity kernel must be a numba @njit function, got {kernel!r}")
+    modname, name = py.__module__, py.__name__
+    try:
+        owner = importlib.import_module(modname)
+    except ImportError as exc:
+        raise TypeError(f"gravity kernel module {modname!r} is not importable") from exc
+    if getattr(owner, name, None) is not kernel:
+        raise TypeError(
+            f"gravity kernel {modname}.{name} must be a module-level @njit function "
+            "reachable by that name"
+        )
+    template = Path(_integ_template.__file__).read_text()
+    if _TEMPLATE_LINE not in template:  # pragma: no cover - guards edits of the template
+        raise RuntimeError("integrator template lost its gravity-kernel line")
+    src = template.replace(_TEMPLATE_LINE, f"from {modname} import {name} as _gravity_accel")
+    h = hashlib.sha1(src.encode())
+    for dep in (
+        "ejecta.core.surface",
+        "ejecta.core.perturbations",
+        "ejecta.core.dop853_coefficients",
+        modname,
+    ):
+        h.update(_source_of(dep).encode())
+    h.update(numba.__version__.encode())
+    digest = h.hexdigest()[:16]
+    uniq = f"_ejecta_integrator_{digest}"
+    with _LOCK:
+        mod = _INTEGRATORS.get(key)
+        if mod is not None:
+            return mod
+        if uniq in sys.modules:
+            mod = sys.modules[uniq]
+        else:
+            d = _cache_dir()
+            d.mkdir(parents=True, exist_ok=True)
+            path = d / f"{uniq}.py"
+            if not path.is_file() or path.read_text() != src:
+                tmp = d / f"{uniq}.{os.getpid()}.tmp"
+                tmp.write_text(src)
+                os.replace(tmp, path)
+            spec = importlib.util.spec_from_file_location(uniq, path)
+            assert spec is not None and spec.loader is not None
+            mod = importlib.util.module_from_spec(spec)
+            sys.modules[uniq] = mod
+            spec.loader.exec_module(mod)
+        _INTEGRATORS[key] = mod
+    return mod
+
+
+# ----------------------------------------------------------------------------------------------
+# Surface acceleration structure, cached per shape
+
+_GRIDS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_GRIDS_BY_ID: dict[int, tuple] = {}
+
+
+def surface_grid(shape: Any, nlat: int | None = None) -> tuple:
+    """Direction-grid structure of a closed mesh for :mod:`ejecta.core.surface` (cached).
+
+    Parameters
+    ----------
+    shape : Shape-like
+        Has ``vertices`` (V, 3) [m] about the centre of mass and ``faces`` (F, 3).
+    nlat : int, optional
+        Latitude cells (longitude: twice as many); default ~sqrt(F / 2), at least 8.
+
+    Returns
+    -------
+    tuple
+        ``(verts, faces, nlat, nlon, cell_start, cell_facets, cell_rmin, cell_rmax, r_bound)``.
+    """
+    try:
+        hit = _GRIDS.get(shape)
+    except TypeError:
+        hit = _GRIDS_BY_ID.get(id(shape))
+    if hit is not None and (nlat is None or hit[2] == nlat):
+        return hit
+    verts = np.ascontiguousarray(shape.vertices, dtype=np.float64)
+    faces = np.ascontiguousarray(shape.faces, dtype=np.int64)
+    if verts.ndim != 2 or verts.shape[1] != 3 or faces.ndim != 2 or faces.shape[1] != 3:
+        raise ValueError("shape.vertices must be (V, 3) and shape.faces (F, 3)")
+    if nlat is None:
+        nlat = max(8, int(round(math.sqrt(faces.shape[0] / 2.0))))
+    nlon = 2 * nlat
+    cs, cf, rmin, rmax, rb = _surface.build_grid(verts, faces, nlat, nlon)
+    sg = (verts, faces, nlat, nlon, cs, cf, rmin, rmax, float(rb))
+    try:
+        _GRIDS[shape] = sg
+    except TypeError:
+        _GRIDS_BY_ID[id(shape)] = sg
+    return sg
+
+
+def is_inside(shape: Any, points_B: np.ndarray) -> np.ndarray:
+    """Exact point-in-mesh test (ray parity) of (N, 3) body-fixed points [m] -> (N,) bool."""
+    p = np.ascontiguousarray(np.atleast_2d(np.asarray(points_B, dtype=np.float64)))
+    if p.ndim != 2 or p.shape[1] != 3 or not np.all(np.isfinite(p)):
+        raise ValueError("points_B must be a finite (N, 3) array [m]")
+    return _surface.inside_batch(p, *surface_grid(shape))
+
+
+def _dummy_grid() -> tuple:
+    z3 = np.zeros((1, 3))
+    f3 = np.zeros((1, 3), dtype=np.int64)
+    return (z3, f3, 1, 1, np.zeros(2, np.int64), np.zeros(0, np.int64), np.zeros(1), np.zeros(1), 0.0)
+
+
+# ----------------------------------------------------------------------------------------------
+# Argument handling
+
+
+def _gravity_of(body: Any, gravity: Any) -> Any:
+    if isinstance(gravity, str):
+        return body.gravity_model(gravity)
+    if hasattr(gravity, "kernel") and hasattr(gravity, "kernel_data"):
+        return gravity
+    raise TypeError(f"gravity must be a model name or a GravityModel, got {gravity!r}")
+
+
+def _states(r0_N: Any, v0_N: Any) -> tuple[np.ndarray, np.ndarray]:
+    r = np.asarray(r0_N, dtype=np.float64)
+    v = np.asarray(v0_N, dtype=np.float64)
+    if r.ndim == 1:
+        r = r.reshape(1, -1)
+    if v.ndim == 1:
+        v = v.reshape(1, -1)
+    if r.ndim != 2 or r.shape[1] != 3:
+        raise ValueError(f"r0_N must have shape (N, 3), got {np.shape(r0_N)}")
+    if v.shape != r.shape:
+        raise ValueError(f"v0_N must have the shape of r0_N {r.shape}, got {np.shape(v0_N)}")
+    if not (np.all(np.isfinite(r)) and np.all(np.isfinite(v))):
+        raise ValueError("r0_N and v0_N must be finite (no NaN or inf)")
+    if np.any(np.einsum("ij,ij->i", r, r) == 0.0):
+        raise ValueError("r0_N must not be at the body centre (|r0_N| > 0)")
+    return r, v
+
+
+def _per_particle(name: str, x: Any, n: int) -> np.ndarray:
+    a = np.asarray(x, dtype=np.float64)
+    if a.ndim == 0:
+        a = np.full(n, float(a))
+    if a.shape != (n,):
+        raise ValueError(f"{name} must be a scalar or have shape ({n},), got {np.shape(x)}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} must be finite")
+    return np.ascontiguousarray(a)
+
+
+def _rot_z(theta: np.ndarray, x: np.ndarray) -> np.ndarray:
+    c, s = np.cos(theta), np.sin(theta)
+    return np.stack([c * x[:, 0] - s * x[:, 1], s * x[:, 0] + c * x[:, 1], x[:, 2]], axis=1)
+
+
+def _lat_lon(body: Any, r_B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    if hasattr(body, "lat_lon"):
+        lat, lon = body.lat_lon(r_B)
+        return np.asarray(lat, dtype=np.float64), np.asarray(lon, dtype=np.float64)
+    lat = np.degrees(np.arctan2(r_B[:, 2], np.hypot(r_B[:, 0], r_B[:, 1])))
+    lon = np.degrees(np.arctan2(r_B[:, 1], r_B[:, 0]))
+    return lat, lon
+
+
+def _sun(
+    body: Any,
+    t_lo: float,
+    t_hi: float,
+    epoch_tdb: float | None,
+    orbit: Any,
+    need: bool,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    if not need:
+        return np.zeros(1), np.zeros((1, 3)), np.zeros((1, 3))
+    from ejecta import ephemeris
+
+    ep = ephemeris.DEFAULT_EPOCH_TDB if epoch_tdb is None else float(epoch_tdb)
+    return ephemeris.sun_table(body.constants, t_lo, t_hi, ep, orbit)
+
+
+# ----------------------------------------------------------------------------------------------
+# Public API
+
+
+def propagate_batch(
+    body: Any,
+    r0_N: Any,
+    v0_N: Any,
+    t_max: Any,
+    gravity: Any = "fast",
+    t0: Any = 0.0,
+    rtol: float = 1e-10,
+    srp: SolarRadiationPressure | dict | None = None,
+    tide: bool = False,
+    escape_radius: float | None = None,
+    output_times: Any = None,
+    *,
+    frame: str = "inertial",
+    atol: Any = None,
+    spin_accel: float | None = None,
+    epoch_tdb: float | None = None,
+    orbit: Any = None,
+    surface: bool = True,
+    sample_len: float = 1.0,
+    surface_tol: float = 1e-3,
+    h_max: float = np.inf,
+    max_steps: int = 1_000_000,
+    threads: int | None = None,
+) -> PropagationResult:
+    """Propagate many particles to impact, escape or ``t_max`` (numba DOP853, prange over particles).
+
+    Parameters
+    ----------
+    body : Body
+        Provides ``mu``, ``spin_rate``, ``spin_accel``, ``shape`` (vertices, faces, max_radius),
+        ``gravity_model(name)``, ``constants`` (for the Sun) and ``lat_lon``.
+    r0_N, v0_N : (N, 3) arrays
+        Inertial position [m] and velocity [m/s] at ``t0`` (N = B at t = 0).
+    t_max : float or (N,) array
+        Absolute end time [s], > t0.
+    gravity : str or GravityModel
+        Registry name (``"point_mass"``, ``"polyhedron"``, ``"harmonics"``, ``"fast"``) or a model.
+    t0 : float or (N,) array
+        Start time [s].
+    rtol : float
+        Relative tolerance, in (1e-14, 1e-3].
+    srp : SolarRadiationPressure or dict(diameter=..., density=..., cr=...), optional
+        Solar radiation pressure on spheres (per-particle diameter [m] and density [kg/m^3]).
+    tide : bool
+        Include the solar tide.
+    escape_radius : float, optional
+        [m]; default 10 Brillouin radii (10 * shape.max_radius).
+    output_times : (T,) array, optional
+        Increasing absolute times [s] at which to store the inertial states.
+    frame : {"inertial", "rotating"}
+        Frame of the equations of motion (results are always returned in N and B).
+    atol : float or (6,) array, optional
+        Absolute tolerance; default ``rtol * (R, R, R, V, V, V)`` with R = Brillouin radius and
+        V = sqrt(mu / R), i.e. a pure relative tolerance on the body's own scales.
+    spin_accel : float, optional
+        Spin acceleration [rad/s^2]; default ``body.spin_accel``.
+    epoch_tdb : float, optional
+        TDB seconds past J2000 of t = 0 for the Sun (default ``ephemeris.DEFAULT_EPOCH_TDB``).
+    orbit : ephemeris.HeliocentricOrbit, optional
+        The body's heliocentric orbit (default from ``body.constants.name``).
+    surface : bool
+        Detect impacts (else the particle flies through the surface).
+    sample_len : float
+        Spacing [m] of the surface tests along the path (grazes shallower than this can be missed).
+    surface_tol : float
+        A start point up to this far [m] below the surface counts as on it.
+    h_max : float
+        Largest step [s].
+    max_steps : int
+        Accepted steps per particle before giving up (``status`` says ``MAX_STEPS``).
+    threads : int, optional
+        numba threads for this call (default: numba's setting).
+
+    Returns
+    -------
+    PropagationResult
+
+    Raises
+    ------
+    ValueError
+        On malformed or out-of-range input, or a start point deeper than ``surface_tol`` inside
+        the body (the message lists the particles).
+    """
+    r0, v0 = _states(r0_N, v0_N)
+    n = r0.shape[0]
+    t0a = _per_particle("t0", t0, n)
+    tmax = _per_particle("t_max", t_max, n)
+    if np.any(tmax <= t0a):
+        bad = np.flatnonzero(tmax <= t0a)[:5]
+        raise ValueError(f"t_max must be > t0 for every particle; violated at indices {bad.tolist()}")
+    if not (1e-14 < rtol <= 1e-3):
+        raise ValueError(f"rtol must lie in (1e-14, 1e-3], got {rtol}")
+    if frame not in ("inertial", "rotating"):
+        raise ValueError(f"frame must be 'inertial' or 'rotating', got {frame!r}")
+    if not (sample_len > 0 and math.isfinite(sample_len)):
+        raise ValueError(f"sample_len must be a positive finite length [m], got {sample_len}")
+    if not (surface_tol >= 0 and math.isfinite(surface_tol)):
+        raise ValueError(f"surface_tol must be >= 0 [m], got {surface_tol}")
+    if not h_max > 0:
+        raise ValueError(f"h_max must be > 0 [s], got {h_max}")
+    if int(max_steps) < 1:
+        raise ValueError(f"max_steps must be >= 1, got {max_steps}")
+    model = _gravity_of(body, gravity)
+    mu = float(body.mu)
+    w0 = float(body.spin_rate)
+    wdot = float(getattr(body, "spin_accel", 0.0) if spin_accel is None else spin_accel)
+    if not (math.isfinite(w0) and math.isfinite(wdot)):
+        raise ValueError("body spin rate and spin_accel must be finite")
+    r_bound = float(body.shape.max_radius)
+    if escape_radius is None:
+        escape_radius = 10.0 * r_bound
+    if not (escape_radius > r_bound):
+        raise ValueError(
+            f"escape_radius must exceed the Brillouin radius {r_bound:.1f} m, got {escape_radius}"
+        )
+    if atol is None:
+        vs = math.sqrt(mu / r_bound)
+        atol_a = rtol * np.array([r_bound] * 3 + [vs] * 3)
+    else:
+        atol_a = np.broadcast_to(np.asarray(atol, dtype=np.float64), (6,)).copy()
+        if not (np.all(np.isfinite(atol_a)) and np.all(atol_a > 0)):
+            raise ValueError("atol must be positive and finite (scalar or 6 values)")
+    if output_times is None:
+        out_t = np.zeros(0)
+    else:
+        out_t = np.ascontiguousarray(np.atleast_1d(np.asarray(output_times, dtype=np.float64)))
+        if out_t.ndim != 1 or not np.all(np.isfinite(out_t)):
+            raise ValueError("output_times must be a finite 1-D array [s]")
+        if np.any(np.diff(out_t) < 0):
+            raise ValueError("output_times must be sorted in increasing order")
+    if isinstance(srp, dict):
+        srp = SolarRadiationPressure(**srp)
+    k_srp = np.zeros(n) if srp is None else np.ascontiguousarray(srp.k_1au(n))
+    need_sun = srp is not None or bool(tide)
+    st, sr, sv = _sun(body, float(t0a.min()), float(tmax.max()), epoch_tdb, orbit, need_sun)
+
+    fr = 0 if frame == "inertial" else 1
+    x0 = np.empty((n, 6))
+    if fr == 0:
+        x0[:, :3] = r0
+        x0[:, 3:] = v0
+    else:
+        th = w0 * t0a + 0.5 * wdot * t0a**2
+        w = w0 + wdot * t0a
+        rb = _rot_z(-th, r0)
+        vb = _rot_z(-th, v0)
+        vb[:, 0] += w * rb[:, 1]
+        vb[:, 1] -= w * rb[:, 0]
+        x0[:, :3] = rb
+        x0[:, 3:] = vb
+    sg = surface_grid(body.shape) if surface else _dummy_grid()
+
+    T = out_t.shape[0]
+    outcome = np.zeros(n, np.int8)
+    t_end = np.zeros(n)
+    x_end = np.zeros((n, 6))
+    r_end_b = np.zeros((n, 3))
+    facet = np.full(n, -1, np.int64)
+    max_r = np.zeros(n)
+    revs = np.zeros(n)
+    traj = np.zeros((n, T, 6))
+    valid = np.zeros((n, T), np.bool_)
+    nsteps = np.zeros(n, np.int64)
+    status = np.zeros(n, np.int8)
+
+    integ = integrator_for(model.kernel)
+    old_threads = numba.get_num_threads()
+    if threads is not None:
+        numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
+    # Particles differ a lot in cost (re-impact in minutes vs days in orbit): hand them out one
+    # at a time rather than in static halves.
+    numba.set_parallel_chunksize(1)
+    try:
+        integ.propagate_batch_kernel(
+            x0, t0a, tmax, fr, w0, wdot, model.kernel_data, mu, k_srp, bool(tide), GM_SUN,
+            st, sr, sv, bool(surface), sg, float(surface_tol), float(sample_len),
+            float(escape_radius), float(rtol), atol_a, float(h_max), int(max_steps), out_t,
+            outcome, t_end, x_end, r_end_b, facet, max_r, revs, traj, valid, nsteps, status,
+        )  # fmt: skip
+    finally:
+        numba.set_parallel_chunksize(0)
+        if threads is not None:
+            numba.set_num_threads(old_threads)
+
+    bad = np.flatnonzero(status == Status.START_INSIDE)
+    if bad.size:
+        raise ValueError(
+            f"r0_N of particles {bad[:5].tolist()} lies inside the body by more than "
+            f"surface_tol={surface_tol} m"
+        )
+    lat = np.zeros(n)
+    lon = np.zeros(n)
+    hit = outcome == Outcome.IMPACT
+    if np.any(hit):
+        la, lo = _lat_lon(body, r_end_b[hit])
+        lat[hit] = la
+        lon[hit] = lo
+    return PropagationResult(
+        outcome=outcome,
+        t_end=t_end,
+        r_end_N=x_end[:, :3].copy(),
+        v_end_N=x_end[:, 3:].copy(),
+        r_end_B=r_end_b,
+        impact_facet=facet,
+        impact_lat_deg=lat,
+        impact_lon_deg=lon,
+        max_radius=max_r,
+        revolutions=revs,
+        trajectories=traj[:, :, :3],
+        states=traj,
+        valid=valid,
+        output_times=out_t,
+        n_steps=nsteps,
+        status=status,
+        info={
+            "gravity": getattr(model, "name", type(model).__name__),
+            "frame": frame,
+            "rtol": rtol,
+            "atol": atol_a.tolist(),
+            "escape_radius": float(escape_radius),
+            "srp": srp is not None,
+            "tide": bool(tide),
+        },
+    )
+
+
+def propagate(
+    body: Any,
+    r0_N: Any,
+    v0_N: Any,
+    times: Any,
+    gravity: Any = "polyhedron",
+    t0: float | None = None,
+    rtol: float = 1e-10,
+    events: bool = False,
+    **options: Any,
+) -> np.ndarray:
+    """One trajectory at the given times: (T, 6) inertial states [m, m/s].
+
+    Parameters
+    ----------
+    body, gravity, rtol
+        As in :func:`propagate_batch`.
+    r0_N, v0_N : (3,) arrays
+        Inertial state at ``t0``.
+    times : (T,) increasing array [s]
+        Output times, all >= t0, the last > t0.
+    t0 : float, optional
+        Start time [s]; default ``times[0]``.
+    events : bool
+        If False (default) the integration ignores the surface and escape (an orbit propagator);
+        if True and an event happens before ``times[-1]``, ValueError says when and which.
+    **options
+        Passed to :func:`propagate_batch` (``frame``, ``srp``, ``tide``, ``atol`` ...).
+    """
+    r = np.asarray(r0_N, dtype=np.float64).reshape(-1)
+    v = np.asarray(v0_N, dtype=np.float64).reshape(-1)
+    if r.shape != (3,) or v.shape != (3,):
+        raise ValueError(f"r0_N and v0_N must have shape (3,), got {np.shape(r0_N)}, {np.shape(v0_N)}")
+    tt = np.atleast_1d(np.asarray(times, dtype=np.float64))
+    if tt.ndim != 1 or tt.size == 0:
+        raise ValueError("times must be a non-empty 1-D array [s]")
+    start = float(tt[0]) if t0 is None else float(t0)
+    if np.any(tt < start):
+        raise ValueError("times must all be >= t0")
+    t_stop = float(tt[-1])
+    if t_stop <= start:
+        t_stop = start + 1e-9 * max(1.0, abs(start))
+    if not events:
+        options.setdefault("surface", False)
+        options.setdefault("escape_radius", np.inf)
+    res = propagate_batch(
+        body, r[None], v[None], t_stop, gravity=gravity, t0=start, rtol=rtol, output_times=tt,
+        **options,
+    )
+    if res.outcome[0] != Outcome.TIMEOUT:
+        raise ValueError(
+            f"trajectory ended by {Outcome(int(res.outcome[0])).name} at t={res.t_end[0]:.6g} s "
+            f"before times[-1]={tt[-1]:.6g} s"
+        )
+    if res.status[0] != Status.OK:
+        raise RuntimeError(f"integration failed: {Status(int(res.status[0])).name}")
+    return res.states[0].copy()
+
+
+def jacobi_constant(gravity_model: Any, r_B: np.ndarray, v_B: np.ndarray, spin_rate: float) -> np.ndarray:
+    """Jacobi integral J = |v_B|^2 / 2 - w^2 (x^2 + y^2) / 2 - U(r_B) [m^2/s^2] (uniform spin).
+
+    Conserved in the rotating frame for any time-invariant body-fixed field (Scheeres 2012,
+    Eq. 4.8). ``r_B``, ``v_B`` (N, 3): body-fixed position and velocity relative to B.
+    """
+    r = np.atleast_2d(np.asarray(r_B, dtype=np.float64))
+    v = np.atleast_2d(np.asarray(v_B, dtype=np.float64))
+    u = np.asarray(gravity_model.potential(r), dtype=np.float64)
+    return 0.5 * np.einsum("ij,ij->i", v, v) - 0.5 * spin_rate**2 * (r[:, 0] ** 2 + r[:, 1] ** 2) - u
+
+
+def eom(
+    body: Any,
+    gravity: Any = "fast",
+    frame: str = "inertial",
+    srp_k_1au: float = 0.0,
+    tide: bool = False,
+    epoch_tdb: float | None = None,
+    spin_accel: float | None = None,
+) -> Any:
+    """Right-hand side ``f(t, y) -> (6,)`` in plain Python for SciPy's ``solve_ivp``.
+
+    Same equations as the numba integrator (module docstring of :mod:`ejecta.core.integrators`),
+    gravity through the model's Python ``acceleration`` method; the anchor of the benchmarks and
+    an independent check in the tests.
+    """
+    model = _gravity_of(body, gravity)
+    w0 = float(body.spin_rate)
+    wdot = float(getattr(body, "spin_accel", 0.0) if spin_accel is None else spin_accel)
+    if frame not in ("inertial", "rotating"):
+        raise ValueError(f"frame must be 'inertial' or 'rotating', got {frame!r}")
+    need_sun = srp_k_1au != 0.0 or tide
+    if need_sun:
+        from ejecta import ephemeris
+
+        ep = ephemeris.DEFAULT_EPOCH_TDB if epoch_tdb is None else epoch_tdb
+    rot = frame == "rotating"
+
+    def f(t: float, y: np.ndarray) -> np.ndarray:
+        th = w0 * t + 0.5 * wdot * t * t
+        c, s = math.cos(th), math.sin(th)
+        if rot:
+            rb = y[:3]
+        else:
+            rb = np.array([c * y[0] + s * y[1], -s * y[0] + c * y[1], y[2]])
+        ab = model.acceleration(rb[None])[0]
+        ap = np.zeros(3)
+        if need_sun:
+            rs = ephemeris.sun_state_n(body.constants, t, ep)[0][0]
+            rn = y[:3] if not rot else np.array([c * y[0] - s * y[1], s * y[0] + c * y[1], y[2]])
+            d = np.linalg.norm(rs)
+            if srp_k_1au:
+                g = rn - rs
+                ap += srp_k_1au * (AU / d) ** 2 * g / np.linalg.norm(g)
+            if tide:
+                sh = rs / d
+                ap += GM_SUN / d**3 * (3.0 * (sh @ rn) * sh - rn)
+        out = np.empty(6)
+        out[:3] = y[3:]
+        if rot:
+            w = w0 + wdot * t
+            out[3] = ab[0] + 2 * w * y[4] + w * w * y[0] + wdot * y[1] + c * ap[0] + s * ap[1]
+            out[4] = ab[1] - 2 * w * y[3] + w * w * y[1] - wdot * y[0] - s * ap[0] + c * ap[1]
+            out[5] = ab[2] + ap[2]
+        else:
+            out[3] = c * ab[0] - s * ab[1] + ap[0]
+            out[4] = s * ab[0] + c * ab[1] + ap[1]
+            out[5] = ab[2] + ap[2]
+        return out
+
+    return f

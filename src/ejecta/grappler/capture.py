@@ -1,0 +1,276 @@
+"""One capture, end to end, and the success test.
+
+Success is decided by a test, never by eye (issue 8):
+
+1. **Damped** - at the end of the hold phase the rock's angular rate relative to the bus is below
+   ``rate_tolerance`` and the speed of its centre relative to the bus below ``speed_tolerance``.
+2. **Caged** - from the held state, the rock is pulled in each of nine directions of the bus
+   frame (+z away from the bus, +-x, +-y, and the four diagonals at 45 deg from +z), each time
+   from the same saved state, with a small force ``m_rock * pull_accel`` on the rock and its
+   reaction on the bus for ``pull_time``. It is caged if in every direction it moves, relative to
+   the bus, less than ``cage_tolerance`` rock radii and less than half the distance it would
+   drift free. This is the practical form of caging (Rimon & Blake, IJRR 18(9), 1999: the object
+   cannot escape the closed-hand configuration), probed with finite pulls rather than computed
+   on configuration space, so it also counts friction.
+
+Reported alongside: peak and holding contact force on the rock, time to capture, drive work and
+estimated electrical energy, how far the arms swept beyond the rock's far side.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from ejecta.grappler.config import GrappleScenario
+from ejecta.grappler.controller import CaptureController, State
+from ejecta.grappler.model import build_model, initial_data
+
+#: Pull directions of the cage test, in the bus frame (unit vectors).
+_D = 1.0 / math.sqrt(2.0)
+PULL_DIRECTIONS = np.array(
+    [
+        [0.0, 0.0, 1.0],
+        [1.0, 0.0, 0.0],
+        [-1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, -1.0, 0.0],
+        [_D, 0.0, _D],
+        [-_D, 0.0, _D],
+        [0.0, _D, _D],
+        [0.0, -_D, _D],
+    ]
+)
+
+
+def scenario_with(
+    scenario: GrappleScenario | None = None,
+    *,
+    rock_size: float | None = None,
+    offset: float | None = None,
+    spin: float | None = None,
+    rel_speed: float | None = None,
+    seed: int | None = None,
+    strategy: str | None = None,
+    **design: Any,
+) -> GrappleScenario:
+    """Copy of ``scenario`` (default: all defaults) with the common overrides applied, validated.
+
+    ``design`` keys are dotted paths into the scenario (``"arms.n_arms"``, ``"drive.speed"``,
+    ``"rock.spin_tilt"`` ...).
+    """
+    data = (scenario or GrappleScenario()).model_dump()
+    if rock_size is not None:
+        data["rock"]["diameter"] = rock_size
+    if offset is not None:
+        data["rock"]["offset"] = offset
+    if spin is not None:
+        data["rock"]["spin"] = spin
+    if rel_speed is not None:
+        data["rock"]["rel_speed"] = rel_speed
+    if seed is not None:
+        data["seed"] = seed
+    if strategy is not None:
+        data["controller"]["strategy"] = strategy
+    for key, value in design.items():
+        parts = key.replace("__", ".").split(".")
+        node = data
+        for p in parts[:-1]:
+            if p not in node or not isinstance(node[p], dict):
+                raise ValueError(f"unknown scenario key {key!r}")
+            node = node[p]
+        if parts[-1] not in node:
+            raise ValueError(f"unknown scenario key {key!r}")
+        node[parts[-1]] = value
+    from ejecta.config import validate_config
+
+    return validate_config(GrappleScenario, data, source="run_capture arguments")
+
+
+def cage_test(ctl: CaptureController) -> tuple[bool, np.ndarray]:
+    """Pull the held rock in :data:`PULL_DIRECTIONS`; see the module docstring.
+
+    Returns
+    -------
+    caged : bool
+    displacement : (9,) array
+        Rock displacement relative to the bus at the end of each pull [m].
+    """
+    gm, m = ctl.gm, ctl.m
+    c = ctl.cfg.controller
+    saved = mujoco.MjData(m)
+    mujoco.mj_copyData(saved, m, ctl.d)
+    mass = float(m.body_mass[gm.rock_body])
+    n_steps = max(1, round(c.pull_time / m.opt.timestep))
+    free_drift = 0.5 * c.pull_accel * c.pull_time**2
+    limit = min(c.cage_tolerance * 0.5 * ctl.cfg.rock.diameter, 0.5 * free_drift)
+    disp = np.zeros(len(PULL_DIRECTIONS))
+    work = mujoco.MjData(m)
+    for i, u_s in enumerate(PULL_DIRECTIONS):
+        mujoco.mj_copyData(work, m, saved)
+        r_bus = work.xmat[gm.bus_body].reshape(3, 3)
+        dx0 = work.xipos[gm.rock_body] - work.xpos[gm.bus_body]
+        r0 = r_bus.T @ dx0
+        f_n = r_bus @ (mass * c.pull_accel * u_s)
+        work.xfrc_applied[:] = 0.0
+        work.xfrc_applied[gm.rock_body, :3] = f_n
+        work.xfrc_applied[gm.bus_body, :3] = -f_n
+        mujoco.mj_step(m, work, n_steps)
+        r_bus = work.xmat[gm.bus_body].reshape(3, 3)
+        r1 = r_bus.T @ (work.xipos[gm.rock_body] - work.xpos[gm.bus_body])
+        disp[i] = float(np.linalg.norm(r1 - r0))
+    return bool(np.all(disp < limit)), disp
+
+
+def run_capture(
+    scenario: GrappleScenario | None = None,
+    *,
+    rock_size: float | None = None,
+    offset: float | None = None,
+    spin: float | None = None,
+    rel_speed: float | None = None,
+    seed: int | None = None,
+    strategy: str | None = None,
+    return_log: bool = False,
+    **design: Any,
+) -> dict[str, Any]:
+    """Simulate one capture and test whether it succeeded.
+
+    Parameters
+    ----------
+    scenario : GrappleScenario, optional
+        Full parameter set; defaults to :class:`GrappleScenario()`.
+    rock_size : float, optional
+        Volume-equivalent rock diameter [m] (0.005-0.15).
+    offset : float, optional
+        Lateral offset of the rock's centre from the grappler axis at deployment [m].
+    spin : float, optional
+        Rock spin rate relative to the bus [rad/s].
+    rel_speed : float, optional
+        Closing speed along the axis [m/s].
+    seed : int, optional
+        Root seed (rock shape and attitude).
+    strategy : {"ripple", "sequential", "naive"}, optional
+        Deployment strategy (see :mod:`ejecta.grappler.controller`).
+    return_log : bool
+        Include the time histories (``"log"``) and the compiled model (``"model"``).
+    **design
+        Further dotted overrides, e.g. ``**{"arms.n_arms": 4}``.
+
+    Returns
+    -------
+    dict
+        ``captured`` (bool), ``caged``, ``damped``, ``reason``, ``peak_contact_force_n``,
+        ``holding_force_n``, ``time_to_capture_s`` (None if not captured), ``drive_work_j``,
+        ``drive_energy_j`` (work / gear efficiency), ``sweep_beyond_m``, ``final_rate_rad_s``,
+        ``final_speed_m_s``, ``cage_displacement_m`` (per pull direction), ``sim_time_s``,
+        ``wall_time_s``, ``realtime_factor``, ``touch_without_contact`` (count, must be 0),
+        the inputs, and the rock mass.
+
+    Raises
+    ------
+    ejecta.config.ConfigError
+        If an argument is outside its allowed range (the message names it).
+    """
+    sc = scenario_with(
+        scenario,
+        rock_size=rock_size,
+        offset=offset,
+        spin=spin,
+        rel_speed=rel_speed,
+        seed=seed,
+        strategy=strategy,
+        **design,
+    )
+    wall0 = time.perf_counter()
+    gm = build_model(sc)
+    d = initial_data(gm)
+    ctl = CaptureController(gm, d)
+    c = sc.controller
+    reason = ""
+    t_limit = c.t_max + c.close_time + c.hold_time + 1.0
+    while ctl.state not in (State.CHECK, State.FAILED):
+        ctl.step()
+        if ctl.escaped():
+            reason = "escaped"
+            ctl._enter(State.FAILED)
+        elif d.time > t_limit:
+            reason = "timeout"
+            ctl._enter(State.FAILED)
+    if ctl.state == State.FAILED and not reason:
+        reason = "deployment timeout"
+    lg = ctl.log.arrays()
+    t = lg["t"]
+    states = lg["state"]
+    caged = False
+    disp = np.full(len(PULL_DIRECTIONS), np.nan)
+    damped = False
+    t_capture: float | None = None
+    holding = 0.0
+    final_rate = float(lg["rate_rel"][-1]) if t.size else math.nan
+    final_speed = float(lg["speed_rel"][-1]) if t.size else math.nan
+    sim_extra = 0.0
+    if ctl.state == State.CHECK:
+        damped = final_rate < c.rate_tolerance and final_speed < c.speed_tolerance
+        caged, disp = cage_test(ctl)
+        sim_extra = len(PULL_DIRECTIONS) * c.pull_time
+        hold = states == State.HOLD
+        t_hold = t[hold]
+        if t_hold.size:
+            late = hold & (t >= t_hold[0] + 0.5 * (t_hold[-1] - t_hold[0]))
+            holding = float(np.mean(lg["force_total"][late]))
+        if damped and caged:
+            bad = (lg["rate_rel"] >= c.rate_tolerance) | (lg["speed_rel"] >= c.speed_tolerance)
+            bad |= states < State.HOLD
+            last_bad = t[bad].max() if bad.any() else ctl.t_deploy
+            t_capture = float(last_bad - ctl.t_deploy)
+        if not damped:
+            reason = "not damped"
+        elif not caged:
+            reason = "not caged"
+    captured = bool(caged and damped)
+    wall = time.perf_counter() - wall0
+    sim_time = float(d.time) + sim_extra
+    active = states <= State.HOLD
+    out: dict[str, Any] = {
+        "captured": captured,
+        "caged": bool(caged),
+        "damped": bool(damped),
+        "reason": reason if not captured else "",
+        "peak_contact_force_n": float(lg["force_total"][active].max()) if active.any() else 0.0,
+        "peak_single_contact_force_n": float(lg["force_max"].max()) if t.size else 0.0,
+        "holding_force_n": holding,
+        "time_to_capture_s": t_capture,
+        "deploy_time_s": float((ctl.t_hold if ctl.t_hold == ctl.t_hold else d.time) - ctl.t_deploy),
+        "drive_work_j": ctl.work_pos,
+        "drive_energy_j": ctl.work_pos / sc.drive.efficiency,
+        "peak_drive_torque_nm": float(np.abs(lg["tau"]).max()) if t.size else 0.0,
+        "sweep_beyond_m": float(np.maximum(lg["sweep_beyond"][states == State.DEPLOY], 0).max())
+        if (states == State.DEPLOY).any()
+        else 0.0,
+        "final_rate_rad_s": final_rate,
+        "final_speed_m_s": final_speed,
+        "cage_displacement_m": [float(x) for x in disp],
+        "touch_without_contact": int(np.sum(~lg["contact_ok"])),
+        "rock_mass_kg": float(gm.model.body_mass[gm.rock_body]),
+        "rock_size_m": sc.rock.diameter,
+        "offset_m": sc.rock.offset,
+        "spin_rad_s": sc.rock.spin,
+        "rel_speed_m_s": sc.rock.rel_speed,
+        "seed": sc.seed,
+        "strategy": sc.controller.strategy,
+        "n_arms": sc.arms.n_arms,
+        "n_links": sc.arms.n_links,
+        "drive_speed_rad_s": sc.drive.speed,
+        "sim_time_s": sim_time,
+        "wall_time_s": wall,
+        "realtime_factor": sim_time / wall if wall > 0 else math.inf,
+    }
+    if return_log:
+        out["log"] = lg
+        out["model"] = gm
+    return out

@@ -1,0 +1,371 @@
+"""Capture state machine: approach, deploy link by link with stop-on-contact, close, hold, check.
+
+Paper, "Generic Capture Mechanism": after matching position and rate along the target's spin
+axis, the spacecraft extends each arm link by link, each link stopping when its contact sensor
+fires and the next link then rotating forward, so the object is enveloped with low force; the
+undeployed links follow a "rippling" motion that saves drive energy and avoids striking
+obstructions beyond the object. The paper gives no algorithm for the ripple; the one here is:
+
+**ripple** - while joint ``k`` of an arm turns forward by ``delta``, joint ``k+1`` turns back by
+``delta`` (down to its lower limit). The undeployed remainder then keeps its direction and
+*translates* with the tip of link ``k`` instead of swinging about joint ``k``: the tip of the arm
+sweeps a circle of one link length instead of the whole remaining arm length, the drive moves
+the remainder's mass instead of its moment of inertia about a distant joint, and when link ``k``
+stops the next link starts from the previous link's direction, already close to the object.
+The counter-rotation wave travels down the arm one joint at a time (hence "ripple").
+
+**sequential** - link by link with stop-on-contact, remainder rigid (it swings with the link).
+
+**naive** - the baseline the issue asks for: every joint of every arm closes at once, each joint
+stopping when its own link senses contact.
+
+A link "senses contact" when its touch sensor (the paper's contact wire) exceeds
+``contact_threshold``; for link-by-link strategies the active joint stops when any link from it
+outwards senses contact, since all of them are moved by it.
+
+States: ``APPROACH`` (wait for the rock within the trigger gap; translation and rate matching are
+done upstream by GNC, the residual relative state being this simulation's input), ``DEPLOY``,
+``CLOSE`` (each joint turns a little further until the low grip torque is reached: a preload so
+friction can damp the rock's spin), ``HOLD`` (rates damp), ``CHECK`` (cage test, see
+:mod:`ejecta.grappler.capture`), then ``CAPTURED`` or ``FAILED``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from enum import IntEnum
+
+import mujoco
+import numpy as np
+
+from ejecta.grappler.drive import DRIVE, HOLD, force_limits, servo_command, step_drives
+from ejecta.grappler.model import GrapplerModel
+
+
+class State(IntEnum):
+    """Capture state machine states."""
+
+    APPROACH = 0
+    DEPLOY = 1
+    CLOSE = 2
+    HOLD = 3
+    CHECK = 4
+    CAPTURED = 5
+    FAILED = 6
+
+
+@dataclass
+class DeployState:
+    """Per-arm bookkeeping of the link-by-link deployment."""
+
+    active: np.ndarray  # (n_arms,) index of the deploying joint (n_links when done)
+    start: np.ndarray  # (n_arms,) set-point of the active joint when it started
+    ripple_base: np.ndarray  # (n_arms,) set-point of the next joint when the active one started
+    ripple_on: np.ndarray  # (n_arms,) bool: the next joint still counter-rotates
+
+
+@dataclass
+class Log:
+    """Time histories recorded at every control step."""
+
+    t: list[float] = field(default_factory=list)
+    state: list[int] = field(default_factory=list)
+    force_total: list[float] = field(default_factory=list)
+    force_max: list[float] = field(default_factory=list)
+    tau: list[np.ndarray] = field(default_factory=list)
+    q: list[np.ndarray] = field(default_factory=list)
+    touch: list[np.ndarray] = field(default_factory=list)
+    contact_ok: list[bool] = field(default_factory=list)
+    r_rel: list[np.ndarray] = field(default_factory=list)
+    rate_rel: list[float] = field(default_factory=list)
+    speed_rel: list[float] = field(default_factory=list)
+    sweep_beyond: list[float] = field(default_factory=list)
+    qpos: list[np.ndarray] = field(default_factory=list)
+    qpos_t: list[float] = field(default_factory=list)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The log as numpy arrays (one row per control step)."""
+        return {k: np.asarray(v) for k, v in self.__dict__.items()}
+
+
+def _deploy_linkwise(ctl: CaptureController, ripple: bool) -> bool:
+    """One control step of link-by-link deployment; returns True when every arm is done."""
+    na, nl = ctl.shape
+    ds = ctl.deploy
+    touch = ctl.touch.reshape(na, nl) > ctl.cfg.controller.contact_threshold
+    sp = ctl.setpoint.reshape(na, nl)
+    mode = ctl.mode.reshape(na, nl)
+    q_min = ctl.cfg.arms.q_min
+    for a in range(na):
+        k = int(ds.active[a])
+        if k >= nl:
+            continue
+        if mode[a, k] == DRIVE and touch[a, k:].any():
+            mode[a, k] = HOLD  # stop on contact: the worm holds its set-point from now on
+        if mode[a, k] == HOLD:
+            k += 1
+            ds.active[a] = k
+            if k >= nl:
+                continue
+            mode[a, k] = DRIVE
+            ctl.target.reshape(na, nl)[a, k] = ctl.cfg.arms.q_max
+            ds.start[a] = sp[a, k]
+            if k + 1 < nl:
+                ds.ripple_base[a] = sp[a, k + 1]
+                ds.ripple_on[a] = ripple
+        if ripple and ds.ripple_on[a] and k + 1 < nl:
+            if abs(ctl.tau.reshape(na, nl)[a, k + 1]) > ctl.cfg.drive.stall_torque:
+                ds.ripple_on[a] = False  # the remainder is blocked: stop counter-rotating
+            else:
+                want = ds.ripple_base[a] - (sp[a, k] - ds.start[a])
+                sp[a, k + 1] = max(want, q_min)
+    return bool((ds.active >= nl).all())
+
+
+def _deploy_naive(ctl: CaptureController) -> bool:
+    """One control step of the naive closing: all joints at once, each stops on its own contact."""
+    touch = ctl.touch > ctl.cfg.controller.contact_threshold
+    stop = touch & (ctl.mode == DRIVE)
+    ctl.mode[stop] = HOLD
+    return bool((ctl.mode == HOLD).all())
+
+
+#: Deployment strategies: name -> one control step (returns True when deployment is complete).
+STRATEGIES: dict[str, Callable[[CaptureController], bool]] = {
+    "ripple": lambda c: _deploy_linkwise(c, ripple=True),
+    "sequential": lambda c: _deploy_linkwise(c, ripple=False),
+    "naive": _deploy_naive,
+}
+
+
+class CaptureController:
+    """Runs the capture state machine on a :class:`GrapplerModel`.
+
+    Parameters
+    ----------
+    gm : GrapplerModel
+        The compiled scene.
+    d : MjData
+        Its data at the start (from :func:`ejecta.grappler.model.initial_data`).
+    record_every : int
+        Keep a full ``qpos`` snapshot every this many control steps (for images/animation).
+    """
+
+    def __init__(self, gm: GrapplerModel, d: mujoco.MjData, record_every: int = 10) -> None:
+        self.gm = gm
+        self.cfg = gm.scenario
+        self.m = gm.model
+        self.d = d
+        self.shape = gm.shape
+        n = gm.link_geoms.size
+        self.qadr = gm.joint_qpos.ravel()
+        self.dadr = gm.joint_dof.ravel()
+        self.act_ids = gm.drive_act.ravel()
+        self.touch_adr = gm.touch_adr.ravel()
+        self.setpoint = d.qpos[self.qadr].copy()
+        self.mode = np.full(n, HOLD, dtype=np.int64)
+        self.target = self.setpoint.copy()
+        self.q = self.setpoint.copy()
+        self.qd = np.zeros(n)
+        self.vel = np.zeros(n)
+        self.stall_count = np.zeros(n, dtype=np.int64)
+        self.tau = np.zeros(n)
+        self.touch = np.zeros(n)
+        self.stall_limit = np.full(n, self.cfg.drive.stall_torque)
+        na = self.shape[0]
+        self.deploy = DeployState(
+            active=np.full(na, -1, dtype=np.int64),
+            start=np.zeros(na),
+            ripple_base=np.zeros(na),
+            ripple_on=np.zeros(na, dtype=bool),
+        )
+        self.state = State.APPROACH
+        self.t_state = 0.0
+        self.t_deploy = math.nan
+        self.t_hold = math.nan
+        self.work_pos = 0.0
+        self.work_abs = 0.0
+        self.log = Log()
+        self.record_every = max(1, int(record_every))
+        self.n_sub = max(1, round(self.cfg.controller.control_dt / self.m.opt.timestep))
+        self.dt = self.n_sub * self.m.opt.timestep
+        self.link_geom_set = set(int(g) for g in gm.link_geoms.ravel())
+        self._tick = 0
+        self._f6 = np.zeros(6)
+        self.reach = (
+            self.cfg.arms.base_radius
+            + self.cfg.arms.n_links * self.cfg.arms.link_length
+            + gm.rock.max_radius
+        )
+        self._prev_setpoint = self.setpoint.copy()
+        self.sdot = np.zeros(n)
+        self._write_commands()
+
+    # ---------------------------------------------------------------- measurements
+    def _write_commands(self) -> None:
+        """Servo velocity commands and force limits for the coming period."""
+        dr = self.cfg.drive
+        d, m = self.d, self.m
+        d.ctrl[self.act_ids] = servo_command(self.setpoint, self.q, self.sdot, self.dt)
+        lim = force_limits(self.mode, self.stall_limit, dr.holding_torque)
+        m.actuator_forcerange[self.act_ids, 0] = -lim
+        m.actuator_forcerange[self.act_ids, 1] = lim
+
+    def relative_state(self) -> tuple[np.ndarray, float, float]:
+        """Rock centre in the bus frame [m], relative rate [rad/s], relative speed [m/s]."""
+        d, gm = self.d, self.gm
+        r_bus = d.xmat[gm.bus_body].reshape(3, 3)
+        dx = d.xipos[gm.rock_body] - d.xpos[gm.bus_body]
+        r_rel = r_bus.T @ dx
+        w_bus = r_bus @ d.qvel[gm.bus_dof + 3 : gm.bus_dof + 6]
+        r_rock = d.xmat[gm.rock_body].reshape(3, 3)
+        w_rock = r_rock @ d.qvel[gm.rock_dof + 3 : gm.rock_dof + 6]
+        v_bus0 = d.qvel[gm.bus_dof : gm.bus_dof + 3]
+        # Free-joint linear velocity is that of the body origin (bus face centre), in world axes.
+        v_rel = d.qvel[gm.rock_dof : gm.rock_dof + 3] - v_bus0 - np.cross(w_bus, dx)
+        return r_rel, float(np.linalg.norm(w_rock - w_bus)), float(np.linalg.norm(v_rel))
+
+    def rock_contact_forces(self) -> tuple[float, float, bool]:
+        """Total and largest normal contact force on the rock [N]; touch/contact consistency.
+
+        The third value is False if some link's touch sensor reads above the contact threshold
+        while MuJoCo lists no contact for that link: the check that sensing never fires without a
+        contact.
+        """
+        d = self.d
+        total = 0.0
+        fmax = 0.0
+        ncon = d.ncon
+        thr = self.cfg.controller.contact_threshold
+        sensing = np.flatnonzero(self.touch > thr)
+        if ncon == 0:
+            return 0.0, 0.0, sensing.size == 0
+        geom = d.contact.geom[:ncon]
+        rock = self.gm.rock_geom
+        for i in np.flatnonzero((geom[:, 0] == rock) | (geom[:, 1] == rock)):
+            mujoco.mj_contactForce(self.m, d, int(i), self._f6)
+            fn = abs(self._f6[0])
+            total += fn
+            fmax = max(fmax, fn)
+        ok = True
+        if sensing.size:
+            touched = set(int(g) for g in geom.ravel())
+            link_geoms = self.gm.link_geoms.ravel()
+            ok = all(int(link_geoms[j]) in touched for j in sensing)
+        return total, fmax, ok
+
+    # ---------------------------------------------------------------- state machine
+    def _enter(self, state: State) -> None:
+        self.state = state
+        self.t_state = self.d.time
+
+    def _approach(self) -> None:
+        r_rel, _, _ = self.relative_state()
+        gap = r_rel[2] - self.gm.rock.z_extent
+        if gap <= self.cfg.rock.gap + 1e-9 or gap <= 0.0:
+            self.t_deploy = self.d.time
+            self._enter(State.DEPLOY)
+            if self.cfg.controller.strategy == "naive":
+                self.mode[:] = DRIVE
+                self.target[:] = self.cfg.arms.q_max
+            else:
+                # Prime every arm with joint 0 "done" at -1 so the step function starts it.
+                self.deploy.active[:] = -1
+                na, nl = self.shape
+                for a in range(na):
+                    f = a * nl
+                    self.mode[f] = DRIVE
+                    self.target[f] = self.cfg.arms.q_max
+                    self.deploy.active[a] = 0
+                    self.deploy.start[a] = self.setpoint[f]
+                    self.deploy.ripple_base[a] = self.setpoint[f + 1]
+                    self.deploy.ripple_on[a] = self.cfg.controller.strategy == "ripple"
+
+    def _start_close(self) -> None:
+        self._enter(State.CLOSE)
+        c = self.cfg.controller
+        self.mode[:] = DRIVE
+        self.target[:] = np.minimum(self.setpoint + c.close_angle, self.cfg.arms.q_max)
+        self.stall_limit[:] = self.cfg.drive.grip_torque
+
+    def step(self) -> None:
+        """One control period: decide, move the drives, integrate, log."""
+        c = self.cfg.controller
+        d = self.d
+        if self.state == State.APPROACH:
+            self._approach()
+        if self.state == State.DEPLOY:
+            done = STRATEGIES[c.strategy](self)
+            if done:
+                self._start_close()
+            elif d.time - self.t_deploy > c.t_max:
+                self._enter(State.FAILED)
+        elif self.state == State.CLOSE:
+            if d.time - self.t_state >= c.close_time or (self.mode == HOLD).all():
+                self.mode[:] = HOLD
+                self.stall_limit[:] = self.cfg.drive.stall_torque
+                self.t_hold = d.time
+                self._enter(State.HOLD)
+        elif self.state == State.HOLD and d.time - self.t_state >= c.hold_time:
+            self._enter(State.CHECK)
+        dr = self.cfg.drive
+        step_drives(
+            self.setpoint,
+            self.q,
+            self.tau,
+            self.mode,
+            self.target,
+            self.vel,
+            self.stall_count,
+            dr.speed,
+            dr.accel,
+            self.stall_limit,
+            self.dt,
+        )
+        # Feed-forward of every deliberate set-point motion (drive steps and the ripple's
+        # counter-rotation); clipped so that a stall snap is left to the position loop.
+        self.sdot = np.clip((self.setpoint - self._prev_setpoint) / self.dt, -dr.speed, dr.speed)
+        self._write_commands()
+        mujoco.mj_step(self.m, d, self.n_sub)
+        self.q[:] = d.qpos[self.qadr]
+        self.qd[:] = d.qvel[self.dadr]
+        self.tau[:] = d.actuator_force[self.act_ids]
+        self._prev_setpoint[:] = self.setpoint
+        self.touch[:] = d.sensordata[self.touch_adr]
+        p = self.tau * self.qd
+        self.work_pos += float(np.sum(np.maximum(p, 0.0))) * self.dt
+        self.work_abs += float(np.sum(np.abs(p))) * self.dt
+        self._log()
+
+    def _log(self) -> None:
+        d, lg = self.d, self.log
+        ftot, fmax, ok = self.rock_contact_forces()
+        r_rel, rate, speed = self.relative_state()
+        lg.t.append(d.time)
+        lg.state.append(int(self.state))
+        lg.force_total.append(ftot)
+        lg.force_max.append(fmax)
+        lg.tau.append(self.tau.copy())
+        lg.q.append(self.q.copy())
+        lg.touch.append(self.touch.copy())
+        lg.contact_ok.append(ok)
+        lg.r_rel.append(r_rel)
+        lg.rate_rel.append(rate)
+        lg.speed_rel.append(speed)
+        # How far the arms reach beyond the rock's far side along the approach axis [m].
+        r_bus = d.xmat[self.gm.bus_body].reshape(3, 3)
+        lb = self.gm.link_bodies.ravel()
+        ends = d.xpos[lb] + self.cfg.arms.link_length * d.xmat[lb].reshape(-1, 3, 3)[:, :, 0]
+        tips = (ends - d.xpos[self.gm.bus_body]) @ r_bus
+        lg.sweep_beyond.append(float(tips[:, 2].max() - (r_rel[2] + self.gm.rock.z_extent)))
+        if self._tick % self.record_every == 0:
+            lg.qpos.append(d.qpos.copy())
+            lg.qpos_t.append(d.time)
+        self._tick += 1
+
+    def escaped(self) -> bool:
+        """True when the rock is beyond the arms' reach (or behind the bus face)."""
+        r_rel, _, _ = self.relative_state()
+        return bool(np.linalg.norm(r_rel) > 1.2 * self.reach or r_rel[2] < -0.01)

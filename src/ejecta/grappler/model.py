@@ -1,0 +1,400 @@
+"""MJCF model of the grappler, the bus and the rock, generated from a :class:`GrappleScenario`.
+
+Nothing here is a hand-written XML file: :func:`build_mjcf` writes the MJCF text from the
+validated parameters and :func:`build_model` compiles it and collects the indices the controller
+needs (joint addresses, worm-drive actuators, touch sensors, geoms).
+
+Geometry (bus frame ``S``: origin at the centre of the front face, +z the approach axis, which
+is also the rock's nominal spin axis after rate matching, paper Fig. "Concept of Operations"):
+
+* the bus is a free-floating box behind the face (z < 0);
+* arm ``i`` is mounted at azimuth ``2 pi i / n_arms`` on a ring of radius ``base_radius``; its
+  links are capsules nested body in body, each with a hinge whose axis is tangential to the
+  ring, so that a positive joint angle turns the link from "radially outward, lying on the face"
+  (the stowed direction, angle 0) towards +z and then inwards over the rock;
+* each link carries a touch sensor on a site slightly larger than its capsule (the contact wire
+  of the paper's link concept, Fig. "Link Concept");
+* each joint is driven by a worm drive: a torque-limited position servo while the motor runs
+  and a hard joint lock (the self-locking worm) while it is off (see
+  :mod:`ejecta.grappler.drive`).
+
+Collisions: link-link, link-bus and everything-rock contacts are all enabled. MuJoCo excludes
+contacts between a body and its parent (``filterparent``), which here removes only the
+overlapping capsule ends at each joint and the base link against the bus it is hinged to - the
+same exclusion a real hinge has.
+
+Angles are radians: ``<compiler angle="radian"/>`` is written explicitly because MJCF defaults
+to degrees (REFERENCES.md section 6).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+from scipy.spatial import ConvexHull
+from scipy.spatial.transform import Rotation
+
+from ejecta.constants import BENNU
+from ejecta.grappler.config import GrappleScenario
+from ejecta.seeding import case_rng
+
+#: Reflected inertia of each worm drive's rotor at the joint [kg m^2]: N^2 I_rotor for a worm
+#: stage of ratio N ~ 100 on a ~1e-8 kg m^2 micro-motor rotor. It also keeps the explicit
+#: position loop of the servo stable on the light links.
+DRIVE_ARMATURE = 1.0e-4
+
+#: Margin of the touch site around the link capsule [m]: contact points lie on the surface, so
+#: the sensing volume must enclose it.
+TOUCH_MARGIN = 0.0008
+
+#: The mechanical hard stops sit this far beyond the drive's travel [rad], so a drive never
+#: pushes a joint into its stop.
+HARD_STOP_MARGIN = 0.05
+
+
+def drive_gains(scenario: GrappleScenario) -> tuple[float, float]:
+    """Position-servo gains of each worm drive while its motor runs: (kp [N m/rad], kv [N m s/rad]).
+
+    ``kp`` reaches the stall torque at a tracking error of 0.02 rad; ``kv`` damps the joint
+    critically on the drive's reflected inertia. With :data:`DRIVE_ARMATURE` the explicit
+    position loop is far inside its stability limit (kp h^2 / I ~ 0.1 at h = 2 ms).
+    """
+    kp = scenario.drive.stall_torque / 0.02
+    kv = 2.0 * math.sqrt(kp * DRIVE_ARMATURE)
+    return kp, kv
+
+
+@dataclass
+class RockGeometry:
+    """The rock as built: shape, vertices (mesh) or semi-axes, mass properties, attitude."""
+
+    shape: str
+    semi_axes: np.ndarray  # (3,) [m] (sphere/ellipsoid; bounding for the mesh)
+    vertices: np.ndarray | None  # (V,3) [m] in the rock frame (irregular)
+    quat_wxyz: np.ndarray  # (4,) initial attitude rock -> bus frame
+    z_extent: float  # half-extent along the bus z axis at the initial attitude [m]
+    max_radius: float  # largest distance of the surface from the centroid [m]
+    volume: float  # [m^3]
+
+
+@dataclass
+class GrapplerModel:
+    """A compiled MuJoCo model plus the indices the controller reads and writes."""
+
+    scenario: GrappleScenario
+    xml: str
+    model: mujoco.MjModel
+    rock: RockGeometry
+    bus_body: int
+    rock_body: int
+    rock_geom: int
+    link_geoms: np.ndarray  # (n_arms, n_links) geom ids
+    link_bodies: np.ndarray  # (n_arms, n_links) body ids
+    joint_qpos: np.ndarray  # (n_arms, n_links) qpos addresses
+    joint_dof: np.ndarray  # (n_arms, n_links) dof addresses
+    drive_act: np.ndarray  # (n_arms, n_links) actuator ids (motor on)
+    drive_lock: np.ndarray  # (n_arms, n_links) equality ids (self-locking worm, motor off)
+    touch_adr: np.ndarray  # (n_arms, n_links) sensordata addresses
+    rock_qpos: int
+    rock_dof: int
+    bus_qpos: int
+    bus_dof: int
+    geom_to_link: dict[int, tuple[int, int]] = field(default_factory=dict)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(n_arms, n_links)."""
+        return self.link_geoms.shape
+
+
+def _fmt(values: np.ndarray | list[float] | tuple[float, ...]) -> str:
+    return " ".join(f"{float(v):.9g}" for v in np.ravel(values))
+
+
+def rock_geometry(scenario: GrappleScenario) -> RockGeometry:
+    """Shape, size and initial attitude of the rock, reproducible from ``scenario.seed``.
+
+    The irregular rock is the convex hull of 40 points on an ellipsoid with seeded axis ratios in
+    [0.6, 1] and 12 % radial roughness, scaled so that its volume-equivalent diameter equals
+    ``rock.diameter`` (the size measure used for Bennu particles). The initial attitude is a
+    seeded uniform random rotation followed by the requested spin-axis tilt.
+    """
+    rc = scenario.rock
+    rng = case_rng(scenario.seed, 0, 8)  # stream 8: the grappler room's rock stream
+    r_eq = 0.5 * rc.diameter
+    vertices = None
+    if rc.shape == "sphere":
+        semi = np.full(3, r_eq)
+        volume = 4.0 / 3.0 * math.pi * r_eq**3
+        quat = np.array([1.0, 0.0, 0.0, 0.0])
+    else:
+        if rc.shape == "ellipsoid":
+            ratios = np.array([1.0, *rc.axis_ratios])
+        else:
+            ratios = np.sort(rng.uniform(0.6, 1.0, 2))[::-1]
+            ratios = np.array([1.0, *ratios])
+        quat_xyzw = Rotation.random(random_state=rng.integers(2**31)).as_quat()
+        quat = np.array([quat_xyzw[3], *quat_xyzw[:3]])
+        if rc.shape == "ellipsoid":
+            scale = r_eq / np.prod(ratios) ** (1.0 / 3.0)
+            semi = ratios * scale
+            volume = 4.0 / 3.0 * math.pi * float(np.prod(semi))
+        else:
+            u = rng.normal(size=(40, 3))
+            u /= np.linalg.norm(u, axis=1, keepdims=True)
+            pts = u * ratios * rng.uniform(0.88, 1.12, size=(40, 1))
+            hull = ConvexHull(pts)
+            pts = pts[hull.vertices]
+            pts -= pts.mean(axis=0)
+            hull = ConvexHull(pts)
+            # Centroid of the solid hull, so the mesh frame sits at the centre of mass.
+            c = np.zeros(3)
+            vol = 0.0
+            for simplex in hull.simplices:
+                a, b, d = pts[simplex]
+                v6 = abs(float(np.dot(a, np.cross(b, d))))
+                vol += v6
+                c += v6 * (a + b + d) / 4.0
+            pts -= c / vol
+            scale = r_eq / (3.0 * hull.volume / (4.0 * math.pi)) ** (1.0 / 3.0)
+            vertices = pts * scale
+            volume = hull.volume * scale**3
+            semi = np.abs(vertices).max(axis=0)
+    rot = Rotation.from_quat([quat[1], quat[2], quat[3], quat[0]])
+    rmat = rot.as_matrix()
+    if vertices is not None:
+        z_ext = float(np.max(np.abs((vertices @ rmat.T)[:, 2])))
+        max_r = float(np.max(np.linalg.norm(vertices, axis=1)))
+    else:
+        z_ext = float(np.sqrt(np.sum((rmat[2, :] * semi) ** 2)))
+        max_r = float(np.max(semi))
+    return RockGeometry(rc.shape, semi, vertices, quat, z_ext, max_r, volume)
+
+
+def _arm_xml(scenario: GrappleScenario, i_arm: int) -> str:
+    arms = scenario.arms
+    alpha = 2.0 * math.pi * i_arm / arms.n_arms
+    r_link = 0.5 * arms.link_width
+    z0 = r_link + 0.001  # lie just clear of the face when stowed
+    base = (arms.base_radius * math.cos(alpha), arms.base_radius * math.sin(alpha), z0)
+    quat = (math.cos(alpha / 2), 0.0, 0.0, math.sin(alpha / 2))
+    length = arms.link_length
+    lines: list[str] = []
+    indent = "      "
+    for k in range(arms.n_links):
+        pos = _fmt(base) if k == 0 else f"{length:.9g} 0 0"
+        q_attr = f' quat="{_fmt(quat)}"' if k == 0 else ""
+        name = f"a{i_arm}l{k}"
+        lines.append(f'{indent * (k + 1)}<body name="{name}" pos="{pos}"{q_attr}>')
+        inner = indent * (k + 2)
+        lines.append(
+            f'{inner}<joint name="j_{name}" type="hinge" axis="0 -1 0" limited="true" '
+            f'range="{arms.q_min - HARD_STOP_MARGIN:.9g} {arms.q_max + HARD_STOP_MARGIN:.9g}" armature="{DRIVE_ARMATURE:.9g}" '
+            f'damping="0"/>'
+        )
+        lines.append(
+            f'{inner}<geom name="g_{name}" type="capsule" fromto="0 0 0 {length:.9g} 0 0" '
+            f'size="{r_link:.9g}" mass="{arms.link_mass:.9g}" rgba="0.75 0.6 0.2 1"/>'
+        )
+        lines.append(
+            f'{inner}<site name="s_{name}" type="capsule" fromto="0 0 0 {length:.9g} 0 0" '
+            f'size="{r_link + TOUCH_MARGIN:.9g}" rgba="1 0 0 0.15"/>'
+        )
+    for k in reversed(range(arms.n_links)):
+        lines.append(f"{indent * (k + 1)}</body>")
+    return "\n".join(lines)
+
+
+def build_mjcf(scenario: GrappleScenario, rock: RockGeometry | None = None) -> str:
+    """MJCF text of the whole scene.
+
+    Parameters
+    ----------
+    scenario : GrappleScenario
+        Design, rock and physics parameters.
+    rock : RockGeometry, optional
+        Pre-computed rock geometry (from :func:`rock_geometry`).
+
+    Returns
+    -------
+    str
+        MJCF with explicit radians, zero (or Bennu surface) gravity and one hinge, one worm-drive
+        servo, one lock and one touch sensor per link.
+    """
+    sc = scenario
+    rock = rock if rock is not None else rock_geometry(sc)
+    arms = sc.arms
+    if sc.sim.gravity == "zero":
+        gravity = "0 0 0"
+    else:
+        # Uniform Bennu surface gravity along -z: a free-flying bus and rock fall together, so it
+        # only matters for a bus held in place; offered for completeness (issue option).
+        g0 = BENNU.gm / BENNU.radius_vol_eq**2
+        gravity = f"0 0 {-g0:.9g}"
+    bx, by, bz = (0.5 * s for s in sc.bus.size)
+    mu = sc.sim.friction
+    if arms.base_radius >= min(bx, by):
+        raise ValueError(
+            f"arms.base_radius ({arms.base_radius}) must be inside the bus face "
+            f"(half-size {min(bx, by)} m)"
+        )
+
+    rc = sc.rock
+    n_hat = np.array([math.cos(rc.offset_azimuth), math.sin(rc.offset_azimuth), 0.0])
+    rock_pos = rc.offset * n_hat + np.array([0.0, 0.0, rock.z_extent + rc.gap])
+    rock_density = rc.density
+    if rock.shape == "sphere":
+        rock_geom = f'type="sphere" size="{rock.semi_axes[0]:.9g}"'
+        asset = ""
+    elif rock.shape == "ellipsoid":
+        rock_geom = f'type="ellipsoid" size="{_fmt(rock.semi_axes)}"'
+        asset = ""
+    else:
+        assert rock.vertices is not None
+        asset = f'    <mesh name="rock_mesh" vertex="{_fmt(rock.vertices)}"/>\n'
+        rock_geom = 'type="mesh" mesh="rock_mesh"'
+
+    arm_xml = "\n".join(_arm_xml(sc, i) for i in range(arms.n_arms))
+    acts = []
+    eqs = []
+    sensors = []
+    kp, kv = drive_gains(sc)
+    for i in range(arms.n_arms):
+        for k in range(arms.n_links):
+            name = f"a{i}l{k}"
+            # Motor on: torque-limited position servo (limit = stall torque while driving).
+            acts.append(
+                f'    <position name="m_{name}" joint="j_{name}" kp="{kp:.9g}" kv="{kv:.9g}" '
+                f'forcelimited="true" forcerange="{-sc.drive.stall_torque:.9g} '
+                f'{sc.drive.stall_torque:.9g}"/>'
+            )
+            # Motor off: the self-locking worm, a hard joint lock (time constant two steps).
+            eqs.append(
+                f'    <joint name="lock_{name}" joint1="j_{name}" polycoef="0 0 0 0 0" '
+                f'solref="{2 * sc.sim.timestep:.9g} 1" solimp="0.999 0.9999 0.001 0.5 2"/>'
+            )
+            sensors.append(f'    <touch name="t_{name}" site="s_{name}"/>')
+    return f"""<mujoco model="ejecta_grappler">
+  <compiler angle="radian" autolimits="true" inertiafromgeom="true"/>
+  <option timestep="{sc.sim.timestep:.9g}" gravity="{gravity}" integrator="implicitfast"
+          cone="elliptic" impratio="1"/>
+  <default>
+    <geom contype="1" conaffinity="1" condim="4" friction="{mu:.9g} 0.002 0.0001"
+          solref="0.004 1" solimp="0.95 0.99 0.001"/>
+  </default>
+  <asset>
+{asset}  </asset>
+  <worldbody>
+    <body name="bus" pos="0 0 0">
+      <freejoint name="bus_free"/>
+      <geom name="g_bus" type="box" pos="0 0 {-bz:.9g}" size="{bx:.9g} {by:.9g} {bz:.9g}"
+            mass="{sc.bus.mass:.9g}" rgba="0.3 0.35 0.45 1"/>
+{arm_xml}
+    </body>
+    <body name="rock" pos="{_fmt(rock_pos)}" quat="{_fmt(rock.quat_wxyz)}">
+      <freejoint name="rock_free"/>
+      <geom name="g_rock" {rock_geom} density="{rock_density:.9g}" rgba="0.45 0.4 0.35 1"/>
+    </body>
+  </worldbody>
+  <actuator>
+{chr(10).join(acts)}
+  </actuator>
+  <equality>
+{chr(10).join(eqs)}
+  </equality>
+  <sensor>
+{chr(10).join(sensors)}
+  </sensor>
+</mujoco>
+"""
+
+
+def build_model(scenario: GrappleScenario) -> GrapplerModel:
+    """Compile the scene and collect the controller's indices.
+
+    Parameters
+    ----------
+    scenario : GrappleScenario
+
+    Returns
+    -------
+    GrapplerModel
+    """
+    rock = rock_geometry(scenario)
+    xml = build_mjcf(scenario, rock)
+    m = mujoco.MjModel.from_xml_string(xml)
+    na, nl = scenario.arms.n_arms, scenario.arms.n_links
+    shape = (na, nl)
+    link_geoms = np.zeros(shape, dtype=np.int64)
+    link_bodies = np.zeros(shape, dtype=np.int64)
+    joint_qpos = np.zeros(shape, dtype=np.int64)
+    joint_dof = np.zeros(shape, dtype=np.int64)
+    drive_act = np.zeros(shape, dtype=np.int64)
+    drive_lock = np.zeros(shape, dtype=np.int64)
+    touch_adr = np.zeros(shape, dtype=np.int64)
+    g2l: dict[int, tuple[int, int]] = {}
+    obj = mujoco.mjtObj
+    for i in range(na):
+        for k in range(nl):
+            name = f"a{i}l{k}"
+            gid = mujoco.mj_name2id(m, obj.mjOBJ_GEOM, f"g_{name}")
+            jid = mujoco.mj_name2id(m, obj.mjOBJ_JOINT, f"j_{name}")
+            link_geoms[i, k] = gid
+            link_bodies[i, k] = mujoco.mj_name2id(m, obj.mjOBJ_BODY, name)
+            joint_qpos[i, k] = m.jnt_qposadr[jid]
+            joint_dof[i, k] = m.jnt_dofadr[jid]
+            drive_act[i, k] = mujoco.mj_name2id(m, obj.mjOBJ_ACTUATOR, f"m_{name}")
+            drive_lock[i, k] = mujoco.mj_name2id(m, obj.mjOBJ_EQUALITY, f"lock_{name}")
+            sid = mujoco.mj_name2id(m, obj.mjOBJ_SENSOR, f"t_{name}")
+            touch_adr[i, k] = m.sensor_adr[sid]
+            g2l[int(gid)] = (i, k)
+    bus_j = mujoco.mj_name2id(m, obj.mjOBJ_JOINT, "bus_free")
+    rock_j = mujoco.mj_name2id(m, obj.mjOBJ_JOINT, "rock_free")
+    return GrapplerModel(
+        scenario=scenario,
+        xml=xml,
+        model=m,
+        rock=rock,
+        bus_body=mujoco.mj_name2id(m, obj.mjOBJ_BODY, "bus"),
+        rock_body=mujoco.mj_name2id(m, obj.mjOBJ_BODY, "rock"),
+        rock_geom=mujoco.mj_name2id(m, obj.mjOBJ_GEOM, "g_rock"),
+        link_geoms=link_geoms,
+        link_bodies=link_bodies,
+        joint_qpos=joint_qpos,
+        joint_dof=joint_dof,
+        drive_act=drive_act,
+        drive_lock=drive_lock,
+        touch_adr=touch_adr,
+        rock_qpos=int(m.jnt_qposadr[rock_j]),
+        rock_dof=int(m.jnt_dofadr[rock_j]),
+        bus_qpos=int(m.jnt_qposadr[bus_j]),
+        bus_dof=int(m.jnt_dofadr[bus_j]),
+        geom_to_link=g2l,
+    )
+
+
+def initial_data(gm: GrapplerModel) -> mujoco.MjData:
+    """MjData at the start of deployment: arms stowed, rock moving and spinning (bus frame).
+
+    The rock's velocity is ``-rel_speed`` along z plus ``lateral_speed`` towards the axis
+    (negative offset direction); its angular velocity is ``spin`` about the approach axis tilted
+    by ``spin_tilt`` towards the offset azimuth's perpendicular. Free-joint angular velocities in
+    MuJoCo are in the body's local frame, so the world vector is rotated into it.
+    """
+    m = gm.model
+    d = mujoco.MjData(m)
+    rc = gm.scenario.rock
+    n_hat = np.array([math.cos(rc.offset_azimuth), math.sin(rc.offset_azimuth), 0.0])
+    v = np.array([0.0, 0.0, -rc.rel_speed]) - rc.lateral_speed * n_hat
+    t_hat = np.array([-n_hat[1], n_hat[0], 0.0])
+    axis = math.cos(rc.spin_tilt) * np.array([0.0, 0.0, 1.0]) + math.sin(rc.spin_tilt) * t_hat
+    w_world = rc.spin * axis
+    q = gm.rock.quat_wxyz
+    rmat = Rotation.from_quat([q[1], q[2], q[3], q[0]]).as_matrix()
+    d.qvel[gm.rock_dof : gm.rock_dof + 3] = v
+    d.qvel[gm.rock_dof + 3 : gm.rock_dof + 6] = rmat.T @ w_world
+    mujoco.mj_forward(m, d)
+    return d

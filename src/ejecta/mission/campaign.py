@@ -1,0 +1,279 @@
+"""Campaigns of independent capture attempts on dask.distributed, streamed to Parquet.
+
+Layout of a campaign folder ``DIR``::
+
+    DIR/manifest.json                      seed, resolved scenario, providers, progress
+    DIR/attempts.parquet/part-000000.parquet   one file per finished batch, written atomically
+
+Batch ``b`` always holds attempts ``[b * batch_size, (b + 1) * batch_size)`` and attempt ``i``
+draws from ``case_rng(seed, i)``: a batch's file is the same whoever computed it, so a resumed or
+re-executed batch (a worker died) can neither lose nor duplicate an attempt — the client writes a
+batch's file once, under its fixed name, by atomic rename.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+
+from ejecta.config import ConfigError
+from ejecta.mission.attempt import COLUMNS, run_attempt
+from ejecta.mission.config import MissionScenario, scenario_from_dict
+from ejecta.mission.providers import get_providers
+from ejecta.results import MANIFEST_NAME, read_manifest, write_manifest, write_table
+
+ATTEMPTS_NAME = "attempts.parquet"
+_INT_COLS = {"attempt", "daughter", "failed_thruster", "n_replans"}
+_STR_COLS = {"failure_reason", "failure_detail", "preset", "particle_fate"}
+
+
+def _dtype(col: str) -> pa.DataType:
+    if col == "success":
+        return pa.bool_()
+    if col in _INT_COLS:
+        return pa.int64()
+    if col in _STR_COLS:
+        return pa.string()
+    return pa.float64()
+
+
+#: Arrow schema of the attempts table (fixed, so that every part file unifies).
+SCHEMA = pa.schema([(c, _dtype(c)) for c in COLUMNS])
+
+
+def rows_to_table(rows: list[dict[str, Any]], extra: dict[str, Any] | None = None) -> pa.Table:
+    """Attempt rows -> Arrow table with the fixed :data:`SCHEMA` (plus constant ``extra`` columns)."""
+    cols = {c: [r[c] for r in rows] for c in COLUMNS}
+    arrays = [pa.array(cols[c], type=SCHEMA.field(c).type, from_pandas=True) for c in COLUMNS]
+    names = list(COLUMNS)
+    for k, v in (extra or {}).items():
+        arrays.append(pa.array([v] * len(rows)))
+        names.append(k)
+    return pa.Table.from_arrays(arrays, names=names)
+
+
+def run_batch(scenario_json: str, batch: int, batch_size: int, n_events: int) -> pa.Table:
+    """Run one batch of attempts (a dask task); returns its rows as an Arrow table."""
+    scen = scenario_from_dict(json.loads(scenario_json))
+    lo = batch * batch_size
+    hi = min(lo + batch_size, n_events)
+    rows = [run_attempt(scen, i) for i in range(lo, hi)]
+    return rows_to_table(rows)
+
+
+def part_path(out_dir: Path, batch: int) -> Path:
+    """File of batch ``batch`` inside the attempts dataset."""
+    return Path(out_dir) / ATTEMPTS_NAME / f"part-{batch:06d}.parquet"
+
+
+def done_batches(out_dir: Path) -> set[int]:
+    """Batches whose part file exists (complete: files appear only by atomic rename)."""
+    folder = Path(out_dir) / ATTEMPTS_NAME
+    if not folder.is_dir():
+        return set()
+    return {int(p.stem.split("-")[1]) for p in folder.glob("part-*.parquet")}
+
+
+def load_attempts(out_dir: str | Path) -> pd.DataFrame:
+    """All attempts of a campaign folder, sorted by attempt number."""
+    path = Path(out_dir) / ATTEMPTS_NAME
+    if not path.exists():
+        raise FileNotFoundError(f"no {ATTEMPTS_NAME} in {out_dir}")
+    df = pd.read_parquet(path)
+    return df.sort_values("attempt", kind="stable").reset_index(drop=True)
+
+
+def preflight(scenario: MissionScenario) -> dict[str, str]:
+    """Check a scenario before any work starts: resolve every model it names (surrogate,
+    thruster layout, capture envelope ...). Returns the providers' ``sources``.
+
+    Raises
+    ------
+    ConfigError
+        If a named model cannot be built.
+    """
+    try:
+        prov = get_providers(scenario)
+    except (ImportError, FileNotFoundError, KeyError, ValueError) as err:
+        raise ConfigError(f"scenario cannot be run: {err}") from err
+    return dict(prov.sources)
+
+
+@dataclass
+class CampaignResult:
+    """What :func:`run_campaign` did."""
+
+    out_dir: Path
+    n_attempts: int
+    n_success: int
+    batches_run: int
+    batches_skipped: int
+    wall_s: float
+
+    @property
+    def success_rate(self) -> float:
+        return self.n_success / self.n_attempts if self.n_attempts else float("nan")
+
+
+class _Progress:
+    """Rich progress bar with the live success rate (no-op when disabled)."""
+
+    def __init__(self, enabled: bool, total: int, done: int, successes: int) -> None:
+        self.enabled = enabled
+        self.n = done
+        self.ok = successes
+        if not enabled:
+            return
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+        from rich.progress import TimeElapsedColumn, TimeRemainingColumn
+
+        self.bar = Progress(
+            TextColumn("[bold]attempts"), BarColumn(), MofNCompleteColumn(),
+            TextColumn("{task.fields[rate]}"), TimeElapsedColumn(), TimeRemainingColumn(),
+        )
+        self.task = self.bar.add_task("attempts", total=total, completed=done, rate=self._rate())
+        self.bar.start()
+
+    def _rate(self) -> str:
+        if self.n == 0:
+            return "success -"
+        return f"success {100.0 * self.ok / self.n:5.1f}% ({self.ok}/{self.n})"
+
+    def advance(self, n: int, ok: int) -> None:
+        self.n += n
+        self.ok += ok
+        if self.enabled:
+            self.bar.update(self.task, advance=n, rate=self._rate())
+
+    def close(self) -> None:
+        if self.enabled:
+            self.bar.stop()
+
+
+def _count(out_dir: Path) -> tuple[int, int]:
+    folder = Path(out_dir) / ATTEMPTS_NAME
+    if not folder.is_dir() or not any(folder.glob("part-*.parquet")):
+        return 0, 0
+    df = pd.read_parquet(folder, columns=["success"])
+    return len(df), int(df["success"].sum())
+
+
+def run_campaign(
+    scenario: MissionScenario | None,
+    out_dir: str | Path,
+    *,
+    workers: int = 1,
+    scheduler: str | None = None,
+    resume: bool = False,
+    progress: bool = False,
+    on_batch: Callable[[int, Any], None] | None = None,
+    max_batches: int | None = None,
+    command: str = "mission run",
+) -> CampaignResult:
+    """Run (or resume) a campaign of ``scenario.campaign.events`` attempts on dask.
+
+    Parameters
+    ----------
+    scenario : MissionScenario or None
+        The scenario; with ``resume`` it may be None (the manifest's is used) and otherwise must
+        equal the manifest's.
+    out_dir : str or Path
+        Campaign folder (created).
+    workers : int
+        Local worker processes (a LocalCluster) when no ``scheduler`` is given.
+    scheduler : str, optional
+        Address of an existing dask scheduler.
+    resume : bool
+        Continue the campaign in ``out_dir``: batches already on disk are skipped.
+    progress : bool
+        Show a rich progress bar with the live success rate.
+    on_batch : callable, optional
+        ``on_batch(batch_index, client)`` after each batch is written (tests use it to kill a
+        worker or interrupt a run).
+    max_batches : int, optional
+        Stop after writing this many batches (an interrupted run, for tests and partial work).
+    command : str
+        Recorded in the manifest.
+    """
+    from dask.distributed import as_completed
+
+    from ejecta.parallel import dask_client
+
+    out_dir = Path(out_dir)
+    if resume:
+        if not (out_dir / MANIFEST_NAME).is_file():
+            raise ConfigError(f"--resume: no {MANIFEST_NAME} in {out_dir}")
+        stored = scenario_from_dict(read_manifest(out_dir)["config"])
+        if scenario is not None and scenario.model_dump() != stored.model_dump():
+            raise ConfigError(f"--resume: the scenario differs from the one in {out_dir}")
+        scenario = stored
+    elif scenario is None:
+        raise ConfigError("a scenario is required unless resuming")
+    elif (out_dir / ATTEMPTS_NAME).exists() and done_batches(out_dir):
+        raise ConfigError(f"{out_dir} already holds a campaign; use --resume {out_dir} or a new --out")
+    sources = preflight(scenario)
+    camp = scenario.campaign
+    n_batches = -(-camp.events // camp.batch_size)
+    done = done_batches(out_dir)
+    todo = [b for b in range(n_batches) if b not in done]
+    t0 = time.perf_counter()
+    manifest_extra = {
+        "providers": sources,
+        "n_events": camp.events,
+        "batch_size": camp.batch_size,
+        "n_batches": n_batches,
+        "workers": workers,
+        "scheduler": scheduler,
+        "status": "running",
+    }
+    write_manifest(out_dir, seed=camp.seed, config=scenario.model_dump(mode="json", by_alias=True),
+                   command=command, extra=manifest_extra)
+    n0, ok0 = _count(out_dir)
+    bar = _Progress(progress, camp.events, n0, ok0)
+    scen_json = json.dumps(scenario.model_dump(mode="json", by_alias=True))
+    written = 0
+    stopped = False
+    try:
+        if todo:
+            with dask_client(workers, scheduler) as client:
+                futures = [
+                    client.submit(run_batch, scen_json, b, camp.batch_size, camp.events,
+                                  key=f"mission-batch-{camp.seed}-{b}-{time.time_ns()}",
+                                  pure=False, retries=2)
+                    for b in todo
+                ]
+                index = {f.key: b for f, b in zip(futures, todo, strict=True)}
+                for fut in as_completed(futures):
+                    b = index[fut.key]
+                    table = fut.result()
+                    write_table(table, part_path(out_dir, b))
+                    written += 1
+                    bar.advance(table.num_rows, int(np.sum(table.column("success").to_numpy())))
+                    if on_batch is not None:
+                        on_batch(b, client)
+                    if max_batches is not None and written >= max_batches:
+                        stopped = True
+                        for f in futures:
+                            f.cancel()
+                        break
+    finally:
+        bar.close()
+    n, ok = _count(out_dir)
+    complete = len(done_batches(out_dir)) == n_batches
+    manifest_extra.update(
+        status="complete" if complete and not stopped else "partial",
+        n_attempts_written=n,
+        n_success=ok,
+        wall_s_last_run=time.perf_counter() - t0,
+    )
+    write_manifest(out_dir, seed=camp.seed, config=scenario.model_dump(mode="json", by_alias=True),
+                   command=command, extra=manifest_extra)
+    return CampaignResult(out_dir, n, ok, written, len(done), time.perf_counter() - t0)

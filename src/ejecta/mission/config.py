@@ -1,0 +1,195 @@
+"""Scenario model of a capture campaign (``scenarios/mission_*.toml``).
+
+Every table of the file maps to one phase of the attempt timeline (see :mod:`ejecta.mission.phases`);
+unknown keys and out-of-range values are errors that name the key, raised before any work starts.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import Field, model_validator
+
+from ejecta.config import ConfigError, StrictModel, load_toml, validate_config
+
+
+class CampaignConfig(StrictModel):
+    """Size, seed and batching of a campaign of independent attempts."""
+
+    name: str = "mission"
+    body: str = "bennu"
+    events: int = Field(36, ge=1, le=10_000_000, description="number of attempts")
+    seed: int = Field(2026, ge=0)
+    batch_size: int = Field(4, ge=1, le=10_000, description="attempts per task and per Parquet file")
+    gravity: str = Field("fast", description="gravity model used for truth propagation")
+
+
+class EnvironmentConfig(StrictModel):
+    """Which ejection model draws the events."""
+
+    preset: Literal["paper", "literature"] = "paper"
+    max_flight_s: float = Field(6 * 3600.0, gt=0, le=30 * 86400.0, description="propagation cap [s]")
+
+
+class MothershipConfig(StrictModel):
+    """Parking orbit and camera of the mothership (detection)."""
+
+    orbit: Literal["terminator", "equatorial", "polar"] = "terminator"
+    orbit_radius_m: float = Field(1500.0, gt=300.0, le=50_000.0)
+    camera_cadence_s: float = Field(60.0, gt=0, le=3600.0)
+    #: Particle diameter seen at the limiting magnitude at 1 km [m] (fallback detection model).
+    detect_diameter_at_1km_m: float = Field(0.005, gt=0, le=1.0)
+    detect_window_s: float = Field(1800.0, gt=0, description="give up after this long [s]")
+
+
+class FleetConfig(StrictModel):
+    """The daughters: how many, where they wait, how fast they turn around."""
+
+    size: int = Field(4, ge=1, le=1000)
+    deployment: Literal["docked", "low_orbit"] = "low_orbit"
+    orbit_radius_m: float = Field(800.0, gt=300.0, le=50_000.0)
+    orbit_inclination_deg: float = Field(90.0, ge=0.0, le=180.0)
+    turnaround_s: float = Field(3600.0, ge=0.0, description="dock-to-ready time [s]")
+    dry_mass_kg: float = Field(1.0, gt=0, le=100.0)
+
+
+class TrackingConfig(StrictModel):
+    """Line-of-sight tracking by the assigned daughter until the filter converges."""
+
+    filter: str = "ekf"
+    cadence_s: float = Field(60.0, gt=0, le=3600.0)
+    sigma_los_rad: float = Field(1e-4, gt=0, le=0.1)
+    converge_pos_m: float = Field(5.0, gt=0, description="1-sigma position threshold [m]")
+    converge_vel_m_s: float = Field(0.005, gt=0, description="1-sigma velocity threshold [m/s]")
+    max_time_s: float = Field(3600.0, gt=0, description="declare 'filter not converged' after [s]")
+
+
+class GuidanceConfig(StrictModel):
+    """Intercept planning: exact Lambert or the neural surrogate."""
+
+    method: Literal["lambert", "surrogate"] = "lambert"
+    dv_budget_m_s: float = Field(2.0, gt=0, le=100.0, description="per-sortie budget [m/s]")
+    min_altitude_m: float = Field(20.0, ge=0.0, description="above the Brillouin sphere [m]")
+    latency_s: float = Field(60.0, ge=0.0, description="planning delay after convergence [s]")
+    arrival_margin_s: float = Field(300.0, ge=0.0, description="arrive this long before landing")
+    tof_min_s: float = Field(300.0, gt=0)
+    tof_max_s: float = Field(4 * 3600.0, gt=0)
+    n_tof: int = Field(48, ge=2, le=2000, description="arrival-time grid")
+    replan_interval_s: float = Field(900.0, gt=0, description="mid-course re-plan interval [s]")
+
+    @model_validator(mode="after")
+    def _tof_order(self) -> GuidanceConfig:
+        if self.tof_max_s <= self.tof_min_s:
+            raise ValueError(f"tof_max_s ({self.tof_max_s}) must exceed tof_min_s ({self.tof_min_s})")
+        return self
+
+
+class TerminalConfig(StrictModel):
+    """Terminal matching and thrusting."""
+
+    layout: str = Field("default", description="thruster layout: 'default' or a JSON path")
+    allocator: str = "lp"
+    failed_thruster: int = Field(-1, ge=-1, description="index of a failed thruster; -1: none")
+    failure_probability: float = Field(0.0, ge=0.0, le=1.0, description="random single failure")
+    isp_s: float = Field(60.0, gt=0, le=500.0, description="specific impulse [s] (cold gas)")
+    sigma_pos_m: float = Field(0.002, ge=0.0, description="close-range relative position 1-sigma")
+    sigma_vel_m_s: float = Field(0.002, ge=0.0, description="relative velocity 1-sigma [m/s]")
+    align_sigma_deg: float = Field(3.0, ge=0.0, le=90.0, description="spin-axis alignment error")
+
+
+class CaptureConfig(StrictModel):
+    """Capture decision at contact."""
+
+    model: Literal["envelope", "mujoco"] = "envelope"
+
+
+class ReturnConfig(StrictModel):
+    """Return transfer and docking."""
+
+    tof_min_s: float = Field(600.0, gt=0)
+    tof_max_s: float = Field(4 * 3600.0, gt=0)
+    n_tof: int = Field(32, ge=2, le=2000)
+    docking_tolerance_m: float = Field(0.05, gt=0)
+    docking_sigma_m: float = Field(0.02, ge=0.0, description="final-approach error 1-sigma [m]")
+
+    @model_validator(mode="after")
+    def _tof_order(self) -> ReturnConfig:
+        if self.tof_max_s <= self.tof_min_s:
+            raise ValueError(f"tof_max_s ({self.tof_max_s}) must exceed tof_min_s ({self.tof_min_s})")
+        return self
+
+
+class DaysVariant(StrictModel):
+    """One fleet/orbit/policy variant compared in the days-of-activity mode."""
+
+    name: str
+    fleet_size: int | None = Field(None, ge=1, le=1000)
+    deployment: Literal["docked", "low_orbit"] | None = None
+    orbit_radius_m: float | None = Field(None, gt=300.0, le=50_000.0)
+    policy: Literal["nearest", "first_free", "largest_first"] | None = None
+
+
+class DaysConfig(StrictModel):
+    """D days of activity with the whole fleet."""
+
+    days: float = Field(7.0, gt=0, le=3650.0)
+    replicates: int = Field(2, ge=1, le=10_000)
+    policy: Literal["nearest", "first_free", "largest_first"] = "nearest"
+    variants: list[DaysVariant] = Field(default_factory=list)
+
+
+class MissionScenario(StrictModel):
+    """A whole mission scenario file."""
+
+    campaign: CampaignConfig = Field(default_factory=CampaignConfig)
+    environment: EnvironmentConfig = Field(default_factory=EnvironmentConfig)
+    mothership: MothershipConfig = Field(default_factory=MothershipConfig)
+    fleet: FleetConfig = Field(default_factory=FleetConfig)
+    tracking: TrackingConfig = Field(default_factory=TrackingConfig)
+    guidance: GuidanceConfig = Field(default_factory=GuidanceConfig)
+    terminal: TerminalConfig = Field(default_factory=TerminalConfig)
+    capture: CaptureConfig = Field(default_factory=CaptureConfig)
+    return_: ReturnConfig = Field(default_factory=ReturnConfig, alias="return")
+    days: DaysConfig = Field(default_factory=DaysConfig)
+
+    model_config = StrictModel.model_config | {"populate_by_name": True}
+
+
+def load_scenario(path: str | Path | None = None, **overrides: Any) -> MissionScenario:
+    """Load and validate a mission scenario; ``None`` gives the built-in defaults.
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        A TOML file (``scenarios/mission_default.toml``).
+    **overrides
+        Dotted keys (``"campaign.events"``) with values replacing those of the file.
+
+    Raises
+    ------
+    ConfigError
+        Naming the offending key, before any work starts.
+    """
+    scen = MissionScenario() if path is None else load_toml(path, MissionScenario)
+    if overrides:
+        data = scen.model_dump(mode="json", by_alias=True)
+        for key, value in overrides.items():
+            if value is None:
+                continue
+            parts = key.split(".")
+            node = data
+            for p in parts[:-1]:
+                if p not in node or not isinstance(node[p], dict):
+                    raise ConfigError(f"unknown scenario key {key!r}")
+                node = node[p]
+            if parts[-1] not in node:
+                raise ConfigError(f"unknown scenario key {key!r}")
+            node[parts[-1]] = value
+        scen = validate_config(MissionScenario, data, source=str(path or "<defaults>"))
+    return scen
+
+
+def scenario_from_dict(data: dict[str, Any]) -> MissionScenario:
+    """Rebuild a scenario from its resolved JSON form (a manifest's ``config``)."""
+    return validate_config(MissionScenario, data, source="<manifest>")

@@ -1,0 +1,318 @@
+"""The other rooms' pieces, behind one object, with provenance.
+
+:class:`Providers` gives the timeline everything it needs from below (body, propagation, Lambert,
+ejection events, navigation, thrusters, capture envelope). Each piece comes from the owning room's
+module when importable; otherwise from :mod:`ejecta.mission.fallbacks`, and ``sources`` says so
+(for example ``{"capture": "fallback rule"}``). Manifests and reports print ``sources``.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ejecta.constants import get_body_constants
+from ejecta.mission import fallbacks as fb
+from ejecta.mission.config import MissionScenario
+
+
+@dataclass
+class Trajectory:
+    """Sampled trajectory: ``times (T,)`` [s] and inertial ``states (T,6)`` [m, m/s]; the last
+    sample is the end (event or cap). ``outcome``: 0 timeout, 1 impact, 2 escape."""
+
+    times: np.ndarray
+    states: np.ndarray
+    outcome: int
+
+    @property
+    def t_end(self) -> float:
+        return float(self.times[-1])
+
+    def state_at(self, t: float | np.ndarray) -> np.ndarray:
+        """Cubic Hermite interpolation of the state at ``t`` (clipped to the span) -> (...,6)."""
+        t = np.clip(np.asarray(t, dtype=float), self.times[0], self.times[-1])
+        k = np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.times) - 2)
+        t0 = self.times[k]
+        h = self.times[k + 1] - t0
+        s = np.where(h > 0, (t - t0) / np.where(h > 0, h, 1.0), 0.0)
+        p0 = self.states[k, :3]
+        p1 = self.states[k + 1, :3]
+        m0 = self.states[k, 3:] * h[..., None]
+        m1 = self.states[k + 1, 3:] * h[..., None]
+        s_ = s[..., None]
+        h00 = 2 * s_**3 - 3 * s_**2 + 1
+        h10 = s_**3 - 2 * s_**2 + s_
+        h01 = -2 * s_**3 + 3 * s_**2
+        h11 = s_**3 - s_**2
+        pos = h00 * p0 + h10 * m0 + h01 * p1 + h11 * m1
+        hh = np.where(h > 0, h, 1.0)[..., None]
+        vel = ((6 * s_**2 - 6 * s_) * p0 + (3 * s_**2 - 4 * s_ + 1) * m0
+               + (-6 * s_**2 + 6 * s_) * p1 + (3 * s_**2 - 2 * s_) * m1) / hh
+        return np.concatenate((pos, vel), axis=-1)
+
+
+@dataclass
+class Providers:
+    """Everything the timeline takes from the other rooms, resolved once per process."""
+
+    scenario: MissionScenario
+    sources: dict[str, str] = field(default_factory=dict)
+    body: Any = None
+    mu: float = 0.0
+    radius_ref: float = 0.0
+    brillouin: float = 0.0
+    spin_rate: float = 0.0
+    gravity: str = ""
+    _lambert: Any = None
+    _arc_min: Any = None
+    _surrogate: Any = None
+    _propagate: Any = None
+    _envelope: Any = None
+    _thrusters: Any = None
+    _nav: Any = None
+    _environment: Any = None
+
+    def __post_init__(self) -> None:
+        self._resolve_body()
+        self._resolve_propagation()
+        self._resolve_lambert()
+        self._resolve_environment()
+        self._resolve_nav()
+        self._resolve_thrusters()
+        self._resolve_capture()
+
+    # ---------------------------------------------------------------- resolution
+    def _resolve_body(self) -> None:
+        name = self.scenario.campaign.body
+        consts = get_body_constants(name)
+        try:
+            from ejecta.body import Body
+
+            self.body = Body.default(name)
+            self.brillouin = float(self.body.shape.max_radius)
+            self.sources["body"] = f"ejecta.body.Body.default({name!r})"
+        except (ImportError, AttributeError):
+            self.body = fb.SphereBody(consts)
+            self.brillouin = self.body.max_radius
+            self.sources["body"] = "fallback sphere (volume-equivalent radius)"
+        self.mu = float(consts.gm)
+        self.radius_ref = float(consts.radius_vol_eq)
+        self.spin_rate = float(consts.spin_rate)
+
+    def _resolve_propagation(self) -> None:
+        try:
+            from ejecta import dynamics
+
+            self._propagate = dynamics
+            self.gravity = self.scenario.campaign.gravity
+            try:
+                self.body.gravity_model(self.gravity)
+            except KeyError:
+                if self.gravity != "fast":
+                    raise
+                # the 'fast' model is the gravity room's late addition: harmonics until it lands
+                self.gravity = "harmonics"
+            self.sources["propagation"] = f"ejecta.dynamics (gravity={self.gravity})"
+        except ImportError:
+            self._propagate = None
+            self.sources["propagation"] = "fallback point mass (scipy DOP853, sphere impact)"
+
+    def _resolve_lambert(self) -> None:
+        try:
+            from ejecta import lambert
+
+            self._lambert = lambert.solve_batch
+            self._arc_min = getattr(lambert, "arc_min_radius", None)
+            self.sources["lambert"] = "ejecta.lambert.solve_batch"
+        except ImportError:
+            self._lambert = None
+            self.sources["lambert"] = "fallback universal-variable bisection"
+        if self.scenario.guidance.method == "surrogate":
+            from ejecta.guidance import load_default_surrogate  # errors before work starts
+
+            self._surrogate = load_default_surrogate()
+            self.sources["guidance"] = "ejecta.guidance surrogate"
+        else:
+            self.sources["guidance"] = "exact Lambert"
+
+    def _resolve_environment(self) -> None:
+        try:
+            from ejecta.environment import sample_launches
+
+            self._environment = sample_launches
+            self.sources["environment"] = (
+                f"ejecta.environment.sample_launches (preset={self.scenario.environment.preset}); "
+                "particle spin: log-uniform 0.05-5 rad/s (assumption)"
+            )
+        except ImportError:
+            self._environment = None
+            self.sources["environment"] = (
+                f"fallback sampler (preset={self.scenario.environment.preset})"
+            )
+        self.sources["observation"] = "fallback rule (limiting range ~ diameter, sunlit, unocculted)"
+
+    def _resolve_nav(self) -> None:
+        self._nav = None
+        self.sources["nav"] = "fallback rule (convergence after N LOS fixes)"
+
+    def _resolve_thrusters(self) -> None:
+        self._thrusters = None
+        self.sources["thrusters"] = "fallback ideal rocket"
+
+    def _resolve_capture(self) -> None:
+        if self.scenario.capture.model == "mujoco":
+            from ejecta.grappler import run_capture  # noqa: F401  errors before work starts
+        self._envelope = None
+        self.sources["capture"] = "envelope=fallback rule"
+
+    # ---------------------------------------------------------------- services
+    def escape_radius(self) -> float:
+        """Radius beyond which a particle counts as having left [m]: 5x the mothership orbit."""
+        return 5.0 * self.scenario.mothership.orbit_radius_m
+
+    def propagate(
+        self, r0: np.ndarray, v0: np.ndarray, t0: float, t_max: float, dt: float
+    ) -> Trajectory:
+        """Truth propagation of one body from ``(r0, v0)`` at ``t0`` for up to ``t_max`` [s],
+        sampled every ``dt`` [s], stopping at impact or escape."""
+        if self._propagate is not None:
+            dyn = self._propagate
+            n = max(2, int(np.ceil(t_max / dt)) + 1)
+            grid = t0 + np.linspace(0.0, t_max, n)
+            res = dyn.propagate_batch(
+                self.body, r0[None, :], v0[None, :], t0 + t_max,
+                gravity=self.gravity, t0=t0,
+                escape_radius=self.escape_radius(), output_times=grid,
+            )
+            valid = np.asarray(res.valid[0], dtype=bool) & (grid <= res.t_end[0])
+            times = grid[valid]
+            states = np.asarray(res.states[0])[valid]
+            t_end = float(res.t_end[0])
+            if times.size == 0 or t_end > times[-1] + 1e-9:
+                end = np.concatenate((res.r_end_N[0], res.v_end_N[0]))
+                times = np.append(times, t_end)
+                states = np.vstack((states.reshape(-1, 6), end))
+            return Trajectory(times, states, int(res.outcome[0]))
+        times, states, outcome = fb.propagate_point_mass(
+            self.mu, r0, v0, t0, t_max, dt, self.radius_ref, self.escape_radius()
+        )
+        return Trajectory(times, states, outcome)
+
+    def lambert(
+        self, r1: np.ndarray, r2: np.ndarray, tof: np.ndarray, prograde: bool = True
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Zero-revolution Lambert arcs, vectorised (the surrogate when selected).
+
+        ``prograde`` picks the branch whose angular momentum has a positive z_N component."""
+        r1 = np.ascontiguousarray(np.broadcast_to(r1, np.broadcast_shapes(np.shape(r1), np.shape(r2))))
+        r2 = np.ascontiguousarray(np.broadcast_to(r2, r1.shape))
+        tof = np.ascontiguousarray(np.broadcast_to(np.asarray(tof, dtype=float), (r1.shape[0],)))
+        if self._surrogate is not None:
+            v1, v2, _rmin = self._surrogate.predict(r1, r2, tof)
+            ok = np.isfinite(v1).all(axis=1) & np.isfinite(v2).all(axis=1)
+            return np.asarray(v1), np.asarray(v2), (~ok).astype(np.int64)
+        if self._lambert is not None:
+            v1, v2, status = self._lambert(self.mu, r1, r2, tof, prograde=prograde)
+            return np.asarray(v1), np.asarray(v2), np.asarray(status)
+        return fb.lambert_universal(self.mu, r1, r2, tof, prograde=prograde)
+
+    def arc_min_radius(
+        self, r1: np.ndarray, v1: np.ndarray, r2: np.ndarray, tof: np.ndarray
+    ) -> np.ndarray:
+        """Smallest two-body radius along each arc r1 -> r2 leaving with v1 [m]."""
+        if self._arc_min is not None:
+            ok = np.isfinite(v1).all(axis=1) & (np.linalg.norm(v1, axis=1) > 0)
+            out = np.minimum(np.linalg.norm(r1, axis=1), np.linalg.norm(r2, axis=1))
+            if ok.any():
+                res = self._arc_min(self.mu, r1[ok], v1[ok], np.asarray(tof)[ok], r2[ok])
+                out[ok] = np.asarray(res[0])
+            return out
+        return fb.arc_min_radius_kepler(self.mu, r1, v1, r2)
+
+    def draw_event(self, rng: np.random.Generator) -> dict:
+        """One ejected particle with its inertial launch state ``r0_N``, ``v0_N`` at
+        ``t_launch_s``: a particle drawn uniformly from the environment's launches of a quarter
+        day (so bursts weigh by their size), seeded from ``rng``."""
+        if self._environment is not None:
+            preset = self.scenario.environment.preset
+            for _ in range(100):
+                seed = int(rng.integers(0, 2**62))
+                df = self._environment(preset, 0.25, seed, body=self.body)
+                if len(df):
+                    break
+            else:  # pragma: no cover - a quarter day without launches 100 times running
+                raise RuntimeError("the environment produced no launches in 25 days")
+            row = df.iloc[int(rng.integers(0, len(df)))]
+            return launch_event_from_row(row, rng)
+        consts = get_body_constants(self.scenario.campaign.body)
+        ev = fb.sample_launch_fallback(self.scenario.environment.preset, rng, consts)
+        # launch site: the Sun is along +x_N, so local solar time fixes the inertial azimuth
+        phi_n = np.radians((ev["lst_h"] - 12.0) * 15.0)
+        lat = ev["lat_rad"]
+        up = np.array([np.cos(lat) * np.cos(phi_n), np.cos(lat) * np.sin(phi_n), np.sin(lat)])
+        r0 = self.radius_ref * up
+        east = np.array([-np.sin(phi_n), np.cos(phi_n), 0.0])
+        north = np.cross(up, east)
+        c, s = np.cos(ev["cone_rad"]), np.sin(ev["cone_rad"])
+        d = c * up + s * (np.cos(ev["azimuth_rad"]) * east + np.sin(ev["azimuth_rad"]) * north)
+        v_rel = ev["speed_m_s"] * d
+        omega = np.array([0.0, 0.0, self.spin_rate])
+        v0 = v_rel + np.cross(omega, r0)
+        ev["r0_N"] = r0 + 0.05 * up  # start 5 cm above the surface so the impact event is clean
+        ev["v0_N"] = v0
+        return ev
+
+    def capture(self, offset_m: float, rel_speed: float, spin: float, diameter: float) -> bool:
+        """Capture decision from the relative state at contact."""
+        return bool(fb.capture_rule(np.array([offset_m]), np.array([rel_speed]),
+                                    np.array([spin]), np.array([diameter]))[0])
+
+    def n_thrusters(self) -> int:
+        """Number of thrusters in the layout (for a random single failure)."""
+        return 9
+
+    def thrust(self, dv_vec_body: np.ndarray, mass_kg: float, failed: int) -> dict:
+        """Impulse, propellant and achieved Delta-v for a commanded Delta-v (body axes)."""
+        dv = float(np.linalg.norm(dv_vec_body))
+        eff = 1.0 if failed < 0 else 0.8
+        prop = fb.propellant_ideal(dv, mass_kg, self.scenario.terminal.isp_s, eff)
+        return {
+            "dv_achieved": np.asarray(dv_vec_body, dtype=float),
+            "dv_cost_m_s": dv / eff,
+            "impulse_n_s": mass_kg * dv / eff,
+            "propellant_kg": prop,
+            "feasible": True,
+        }
+
+
+def launch_event_from_row(row: Any, rng: np.random.Generator) -> dict:
+    """An event dict from one row of ``ejecta.environment.sample_launches``; the particle's spin
+    (not modelled by the environment) is drawn log-uniform in 0.05-5 rad/s (an assumption)."""
+    return {
+        "t_launch_s": float(row["launch_time_s"]),
+        "speed_m_s": float(row["speed_rel_m_s"]),
+        "diameter_m": float(row["diameter_m"]),
+        "mass_kg": float(row["mass_kg"]),
+        "spin_rad_s": float(np.exp(rng.uniform(np.log(0.05), np.log(5.0)))),
+        "r0_N": np.array([row["r0_N_x"], row["r0_N_y"], row["r0_N_z"]], dtype=float),
+        "v0_N": np.array([row["v0_N_x"], row["v0_N_y"], row["v0_N_z"]], dtype=float),
+        "lat_deg": float(row["lat_deg"]),
+        "lst_h": float(row["local_solar_time_h"]),
+    }
+
+
+@functools.lru_cache(maxsize=4)
+def _cached(key: str) -> Providers:
+    from ejecta.mission.config import scenario_from_dict
+
+    return Providers(scenario_from_dict(json.loads(key)))
+
+
+def get_providers(scenario: MissionScenario) -> Providers:
+    """Providers for ``scenario``, cached per process (workers build them once)."""
+    return _cached(json.dumps(scenario.model_dump(mode="json", by_alias=True), sort_keys=True))

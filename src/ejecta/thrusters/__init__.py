@@ -1,0 +1,1 @@
+"""Thruster layouts for 6-DOF nanospacecraft control (placeholder, filled below)."""
