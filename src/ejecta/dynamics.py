@@ -254,6 +254,9 @@ def integrator_for(kernel: Any) -> ModuleType:
 # ----------------------------------------------------------------------------------------------
 # Surface acceleration structure, cached per shape
 
+#: Angles [rad] of the neighbourhoods of the clearance bound (surface.neighbourhood_rmax): small
+#: ones are tight over rough terrain near the surface, large ones reach further.
+_CLEARANCE_ANGLES = tuple(math.radians(a) for a in (3.0, 8.0, 20.0))
 _GRIDS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 _GRIDS_BY_ID: dict[int, tuple] = {}
 
@@ -271,7 +274,8 @@ def surface_grid(shape: Any, nlat: int | None = None) -> tuple:
     Returns
     -------
     tuple
-        ``(verts, faces, nlat, nlon, cell_start, cell_facets, cell_rmin, cell_rmax, r_bound)``.
+        ``(verts, faces, nlat, nlon, cell_start, cell_facets, cell_rmin, cell_rmax, r_bound,
+        rmax_nb, sin_alpha)``.
     """
     try:
         hit = _GRIDS.get(shape)
@@ -287,7 +291,11 @@ def surface_grid(shape: Any, nlat: int | None = None) -> tuple:
         nlat = max(8, int(round(math.sqrt(faces.shape[0] / 2.0))))
     nlon = 2 * nlat
     cs, cf, rmin, rmax, rb = _surface.build_grid(verts, faces, nlat, nlon)
-    sg = (verts, faces, nlat, nlon, cs, cf, rmin, rmax, float(rb))
+    rmax_nb = np.stack(
+        [_surface.neighbourhood_rmax(rmax, nlat, nlon, a) for a in _CLEARANCE_ANGLES]
+    )
+    sin_a = np.sin(np.array(_CLEARANCE_ANGLES))
+    sg = (verts, faces, nlat, nlon, cs, cf, rmin, rmax, float(rb), rmax_nb, sin_a)
     try:
         _GRIDS[shape] = sg
     except TypeError:
@@ -300,13 +308,16 @@ def is_inside(shape: Any, points_B: np.ndarray) -> np.ndarray:
     p = np.ascontiguousarray(np.atleast_2d(np.asarray(points_B, dtype=np.float64)))
     if p.ndim != 2 or p.shape[1] != 3 or not np.all(np.isfinite(p)):
         raise ValueError("points_B must be a finite (N, 3) array [m]")
-    return _surface.inside_batch(p, *surface_grid(shape))
+    return _surface.inside_batch(p, *surface_grid(shape)[:9])
 
 
 def _dummy_grid() -> tuple:
     z3 = np.zeros((1, 3))
     f3 = np.zeros((1, 3), dtype=np.int64)
-    return (z3, f3, 1, 1, np.zeros(2, np.int64), np.zeros(0, np.int64), np.zeros(1), np.zeros(1), 0.0)
+    return (
+        z3, f3, 1, 1, np.zeros(2, np.int64), np.zeros(0, np.int64), np.zeros(1), np.zeros(1), 0.0,
+        np.zeros((1, 1)), np.zeros(1),
+    )  # fmt: skip
 
 
 # ----------------------------------------------------------------------------------------------

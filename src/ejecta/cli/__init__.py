@@ -40,3 +40,19 @@ app.add_typer(_body.app, name="body")
 from ejecta.cli import environment as _environment  # noqa: E402
 
 app.add_typer(_environment.app, name="environment")
+from ejecta.cli import mission as _mission  # noqa: E402
+from ejecta.cli import report as _report  # noqa: E402
+
+app.add_typer(_mission.app, name="mission")
+app.command("report")(_report.report_cmd)
+from ejecta.cli import lambert as _lambert  # noqa: E402
+
+app.add_typer(_lambert.app, name="lambert")
+from ejecta.cli import nav as _nav  # noqa: E402
+
+app.add_typer(_nav.app, name="nav")
+from ejecta.cli import thrusters as _thrusters  # noqa: E402
+
+app.add_typer(_thrusters.app, name="thrusters")
+from ejecta.cli import grapple as _grapple  # noqa: E402
+app.add_typer(_grapple.app, name="grapple")

@@ -73,14 +73,21 @@ def run_cmd(
         sc = load_scenario(scenario)
     except ConfigError as err:
         raise typer.BadParameter(str(err)) from None
-    overrides = {"preset": preset, "days": days, "seed": seed, "workers": workers,
-                 "scheduler": scheduler, "shape_path": str(shape) if shape else None}
+    overrides = {
+        "preset": preset,
+        "days": days,
+        "seed": seed,
+        "workers": workers,
+        "scheduler": scheduler,
+        "shape_path": str(shape) if shape else None,
+    }
     with _progress_bar("propagating") as bar:
         task = bar.add_task("particles", total=None)
 
         def cb(done: int, total: int) -> None:
             bar.update(task, completed=done, total=total)
 
-        summary = run_and_write(sc, out, overrides=overrides, figures=figures, progress=cb,
-                                command="environment run")
+        summary = run_and_write(
+            sc, out, overrides=overrides, figures=figures, progress=cb, command="environment run"
+        )
     typer.echo(json.dumps(summary, indent=2, default=str))

@@ -16,9 +16,10 @@ Coefficients: for a body of mass M and constant density the unnormalised coeffic
 with the regular solid harmonics Q_nm = r^n P_nm(sin phi) e^{i m lambda}, polynomials of degree n
 in (x, y, z) obeying Q_mm = (2m-1)(x + i y) Q_{m-1,m-1}, Q_{m+1,m} = (2m+1) z Q_mm,
 (n-m) Q_nm = (2n-1) z Q_{n-1,m} - (n+m-1) r^2 Q_{n-2,m} (from the Legendre recurrences). The
-volume integral is taken over the signed tetrahedra (origin, v0, v1, v2) with a collapsed
-(Stroud conical-product) Gauss-Jacobi rule that is exact for polynomials of degree
-2q - 1 >= n, so the coefficients are exact to rounding. Fully normalised values follow from
+volume integral is reduced to facet integrals by the divergence theorem (div(r Q_nm) =
+(n + 3) Q_nm for a homogeneous polynomial of degree n), each taken with a collapsed (Stroud
+conical-product) Gauss-Jacobi triangle rule exact for polynomials of degree 2q - 1 >= n, so the
+coefficients are exact to rounding. Fully normalised values follow from
 C_bar = C / N_nm with N_nm = sqrt((2 - delta_m0)(2n + 1)(n-m)!/(n+m)!) (Kaula 1966).
 
 Kernel data: ``(mu, R, C, S)`` with C, S (N+1, N+1) unnormalised; degree N = C.shape[0] - 1.
@@ -117,18 +118,18 @@ def accel_potential_batch(p: np.ndarray, data: tuple, a: np.ndarray, u: np.ndarr
 # ----------------------------------------------------------------------------------------------
 
 
-def tetrahedron_rule(q: int) -> tuple[np.ndarray, np.ndarray]:
-    """Conical-product Gauss-Jacobi rule on the unit tetrahedron, exact to degree 2q - 1.
+def triangle_rule(q: int) -> tuple[np.ndarray, np.ndarray]:
+    """Conical-product Gauss-Jacobi rule on the unit triangle, exact to degree 2q - 1.
 
-    Collapsed coordinates (Stroud 1971, "Approximate calculation of multiple integrals", sec.
-    2.7): xi = a, eta = b (1 - a), zeta = c (1 - a)(1 - b) with Jacobian (1 - a)^2 (1 - b).
+    Collapsed coordinates (Stroud 1971, "Approximate calculation of multiple integrals",
+    sec. 2.7): xi = a, eta = b (1 - a), Jacobian (1 - a).
 
     Returns
     -------
-    bary : (q^3, 3) ndarray
-        Coordinates (xi, eta, zeta) of the nodes (the fourth barycentric is 1 - sum).
-    weights : (q^3,) ndarray
-        Summing to 1/6, the unit tetrahedron's volume.
+    bary : (q^2, 2) ndarray
+        Coordinates (xi, eta) of the nodes; a point is v0 + xi (v1 - v0) + eta (v2 - v0).
+    weights : (q^2,) ndarray
+        Summing to 1/2, the unit triangle's area.
     """
     from scipy.special import roots_jacobi
 
@@ -137,15 +138,11 @@ def tetrahedron_rule(q: int) -> tuple[np.ndarray, np.ndarray]:
         x, wt = roots_jacobi(q, alpha, 0.0)
         return 0.5 * (1.0 + x), wt * 0.5 ** (alpha + 1.0)
 
-    a, wa = rule01(2.0)
-    b, wb = rule01(1.0)
-    c, wc = rule01(0.0)
-    aa, bb, cc = np.meshgrid(a, b, c, indexing="ij")
-    w = (wa[:, None, None] * wb[None, :, None] * wc[None, None, :]).reshape(-1)
-    xi = aa.reshape(-1)
-    eta = (bb * (1.0 - aa)).reshape(-1)
-    zeta = (cc * (1.0 - aa) * (1.0 - bb)).reshape(-1)
-    return np.stack([xi, eta, zeta], axis=1), w
+    a, wa = rule01(1.0)
+    b, wb = rule01(0.0)
+    aa, bb = np.meshgrid(a, b, indexing="ij")
+    w = (wa[:, None] * wb[None, :]).reshape(-1)
+    return np.stack([aa.reshape(-1), (bb * (1.0 - aa)).reshape(-1)], axis=1), w
 
 
 @njit(cache=True, parallel=True)
@@ -158,6 +155,9 @@ def _solid_harmonic_integrals(
     wq: np.ndarray,
     nchunks: int,
 ) -> tuple:
+    # Divergence theorem on the homogeneous polynomial Q_nm of degree n:
+    # div(r Q) = (n + 3) Q, so  int_V Q dV = 1/(n+3) sum_f (r . n_f) int_f Q dS, and on a planar
+    # facet (r . n_f) * 2 * area = det[v0 v1 v2]: int_V Q dV = sum_f det_f/(n+3) sum_k w_k Q(x_k).
     nf = faces.shape[0]
     re_acc = np.zeros((nchunks, nmax + 1, nmax + 1))
     im_acc = np.zeros((nchunks, nmax + 1, nmax + 1))
@@ -175,11 +175,14 @@ def _solid_harmonic_integrals(
                 + a[2] * (b[0] * c[1] - b[1] * c[0])
             )
             for k in range(wq.shape[0]):
-                x = bary[k, 0] * a[0] + bary[k, 1] * b[0] + bary[k, 2] * c[0]
-                y = bary[k, 0] * a[1] + bary[k, 1] * b[1] + bary[k, 2] * c[1]
-                z = bary[k, 0] * a[2] + bary[k, 1] * b[2] + bary[k, 2] * c[2]
+                s1 = bary[k, 0]
+                s2 = bary[k, 1]
+                s0 = 1.0 - s1 - s2
+                x = s0 * a[0] + s1 * b[0] + s2 * c[0]
+                y = s0 * a[1] + s1 * b[1] + s2 * c[1]
+                z = s0 * a[2] + s1 * b[2] + s2 * c[2]
                 r2 = x * x + y * y + z * z
-                wk = wq[k] * det  # weights sum to 1/6; det = 6 x signed volume
+                wk = wq[k] * det
                 for m in range(nmax + 1):
                     if m == 0:
                         qr[0, 0] = 1.0
@@ -198,8 +201,8 @@ def _solid_harmonic_integrals(
                         qr[n, m] = c1 * z * qr[n - 1, m] - c2 * r2 * qr[n - 2, m]
                         qi[n, m] = c1 * z * qi[n - 1, m] - c2 * r2 * qi[n - 2, m]
                     for n in range(m, nmax + 1):
-                        re_acc[ch, n, m] += wk * qr[n, m]
-                        im_acc[ch, n, m] += wk * qi[n, m]
+                        re_acc[ch, n, m] += wk * qr[n, m] / (n + 3)
+                        im_acc[ch, n, m] += wk * qi[n, m] / (n + 3)
     return re_acc.sum(axis=0), im_acc.sum(axis=0)
 
 
@@ -221,12 +224,12 @@ def polyhedron_coefficients(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Unnormalised C_nm, S_nm (nmax+1, nmax+1) of a constant-density polyhedron about the origin.
 
-    Exact (to rounding) volume integration of the regular solid harmonics over signed
-    tetrahedra; see the module docstring. ``verts`` [m] should be centred on the centre of mass
+    Exact (to rounding) integration of the regular solid harmonics over the solid, reduced to
+    facet integrals by the divergence theorem; see the module docstring. ``verts`` [m] should be centred on the centre of mass
     (then C_1m = S_1m = 0).
     """
     q = nmax // 2 + 1  # 2q - 1 >= nmax
-    bary, wq = tetrahedron_rule(q)
+    bary, wq = triangle_rule(q)
     nchunks = max(1, min(4 * get_num_threads(), len(faces)))
     re, im = _solid_harmonic_integrals(
         np.ascontiguousarray(verts, dtype=np.float64),

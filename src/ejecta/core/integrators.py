@@ -29,8 +29,11 @@ each gravity kernel, which numba then caches on disk like any module.
 Events (checked after every accepted step):
 
 * impact: the step's path is sampled with the quintic Hermite interpolant of (r, v, a) at both
-  ends (free: a is the first stage of the next step) at most ``sample_len`` apart and tested with
-  the exact ray-parity point-in-mesh test of :mod:`ejecta.core.surface`. The first inside sample
+  ends (free: a is the first stage of the next step) and tested with the exact ray-parity
+  point-in-mesh test of :mod:`ejecta.core.surface`. Samples are spaced by the surface clearance
+  bound of :func:`ejecta.core.surface.clearance` (a rigorous lower bound of the distance to the
+  surface), never closer than ``sample_len``: only grazes shallower than about ``sample_len``
+  can go unseen. The first inside sample
   after an outside one brackets the crossing; the bracket is refined by bisection on the DOP853
   dense output (7th order) to 1e-7 s and closed with the exact segment/facet intersection, which
   gives the landing facet and time.
@@ -74,6 +77,7 @@ STEP_TOO_SMALL = 2
 START_INSIDE = 3
 
 _BISECT_DT = 1e-7  # [s] width at which the impact/escape brackets stop shrinking
+_LEAVE_SPEED = 1e-9  # [m/s] outward speed below which a start on the surface counts as landed
 
 
 @njit(cache=True)
@@ -541,7 +545,8 @@ def _propagate_one(
                 vbx = y[3]
                 vby = y[4]
                 vbz = y[5]
-            if vbx * nrm[0] + vby * nrm[1] + vbz * nrm[2] <= 0.0:
+            nn = np.sqrt(nrm[0] ** 2 + nrm[1] ** 2 + nrm[2] ** 2)
+            if (vbx * nrm[0] + vby * nrm[1] + vbz * nrm[2]) / nn <= _LEAVE_SPEED:
                 event = IMPACT
                 t_ev = t
                 fac = fac0
@@ -615,13 +620,20 @@ def _propagate_one(
             chord = max(_rel_speed(t, y, frame, w0, wdot), _rel_speed(tn, ynew, frame, w0, wdot)) * h
             # 1.5: the speed may peak inside the step.
             if min(ra, rb_) - 1.5 * chord < sg[8]:
-                nsamp = int(np.ceil(chord / sample_len))
-                nsamp = max(nsamp, 1)
+                # March along the step: each sample is as far past the previous one as the
+                # clearance bound allows (never less than sample_len), so the path cannot reach
+                # the surface between samples except in grazes shallower than sample_len.
+                path = max(1.5 * chord, 1e-300)
+                ds_min = sample_len / path
                 s_out = 0.0 if armed else -1.0
                 s_in = -1.0
-                for k in range(1, nsamp + 1):
-                    sk = k / nsamp
-                    if k == nsamp:
+                sk = 0.0
+                for m in range(3):
+                    pm[m] = pa[m]
+                while sk < 1.0:
+                    gap = _sf.clearance(pm[0], pm[1], pm[2], nlat, nlon, sg[9], sg[8], sg[10])
+                    sk = min(1.0, sk + max(gap / path, ds_min))
+                    if sk >= 1.0:
                         for m in range(3):
                             pm[m] = pb[m]
                     else:
@@ -636,6 +648,7 @@ def _propagate_one(
                     else:
                         s_out = sk
                         armed = True
+                nsamp = max(1, int(np.ceil(1.0 / ds_min)))
                 if s_in > 0.0:
                     _dense_prepare(
                         t, y, ynew, fnew, h, K, F, ytmp, frame, w0, wdot, gdata, ks, tide, gm_sun,
@@ -689,6 +702,17 @@ def _propagate_one(
                             lam = 1.0
                         s_ev = sa + lam * (sb - sa)
                         event = IMPACT
+
+            if not armed and event == TIMEOUT:
+                # Started just below the surface and has not come out: once deeper than
+                # surf_tol it cannot be a launch any more; it has landed.
+                fac1, rho1 = _sf.radial_surface(
+                    pb[0], pb[1], pb[2], verts, faces, nlat, nlon, sg[4], sg[5]
+                )
+                if fac1 < 0 or rho1 - rb_ > surf_tol:
+                    event = IMPACT
+                    fac = fac1
+                    s_ev = 1.0
 
         # ---- escape: beyond the escape radius with positive two-body energy
         if event == TIMEOUT:
@@ -839,7 +863,7 @@ def propagate_batch_kernel(
     k_srp : (N,) SRP acceleration at 1 au [m/s^2] (0: off); tide : bool; gm_sun [m^3/s^2].
     st, sr, sv : Sun table in N (see ``perturbations.sun_position``).
     surf_on : impact detection on; sg : (verts, faces, nlat, nlon, cell_start, cell_facets,
-        cell_rmin, cell_rmax, r_bound); surf_tol [m]: start depth accepted as "on the surface";
+        cell_rmin, cell_rmax, r_bound, rmax_nb, sin_alpha); surf_tol [m]: start depth accepted as "on the surface";
         sample_len [m]: spacing of the surface samples along the path.
     esc_radius [m]; rtol; atol (6,); h_max [s]; max_steps; out_times (T,) [s].
     The remaining arguments are outputs, row i for particle i.

@@ -104,9 +104,14 @@ def propagate_pm(
 @njit(cache=True)
 def _stm_deriv(y: np.ndarray, F: np.ndarray, mu: float, dy: np.ndarray, dF: np.ndarray) -> None:
     # variational equations dPhi/dt = A Phi, A = [[0, I], [G, 0]]
-    a = np.empty(3)
+    d2 = y[0] * y[0] + y[1] * y[1] + y[2] * y[2]
+    k = -mu / (d2 * np.sqrt(d2))
+    a = (k * y[0], k * y[1], k * y[2])
     G = np.empty((3, 3))
-    pm_accel_grad(y[:3], mu, a, G)
+    for i in range(3):
+        for j in range(3):
+            G[i, j] = -3.0 * k * y[i] * y[j] / d2
+        G[i, i] += k
     for i in range(3):
         dy[i] = y[3 + i]
         dy[3 + i] = a[i]
@@ -114,6 +119,22 @@ def _stm_deriv(y: np.ndarray, F: np.ndarray, mu: float, dy: np.ndarray, dF: np.n
         for i in range(3):
             dF[i, j] = F[3 + i, j]
             dF[3 + i, j] = G[i, 0] * F[0, j] + G[i, 1] * F[1, j] + G[i, 2] * F[2, j]
+
+
+@njit(cache=True)
+def _axpy_stage(
+    y: np.ndarray,
+    F: np.ndarray,
+    c: float,
+    k: np.ndarray,
+    Kd: np.ndarray,
+    yt: np.ndarray,
+    Ft: np.ndarray,
+) -> None:
+    for i in range(6):
+        yt[i] = y[i] + c * k[i]
+        for j in range(6):
+            Ft[i, j] = F[i, j] + c * Kd[i, j]
 
 
 @njit(cache=True)
@@ -137,17 +158,17 @@ def rk4_stm(y: np.ndarray, dt: float, n_sub: int, mu: float, Phi: np.ndarray) ->
     Ft = np.empty((6, 6))
     for _ in range(n_sub):
         _stm_deriv(y, F, mu, k1, K1)
-        yt[:] = y + 0.5 * h * k1
-        Ft[:, :] = F + 0.5 * h * K1
+        _axpy_stage(y, F, 0.5 * h, k1, K1, yt, Ft)
         _stm_deriv(yt, Ft, mu, k2, K2)
-        yt[:] = y + 0.5 * h * k2
-        Ft[:, :] = F + 0.5 * h * K2
+        _axpy_stage(y, F, 0.5 * h, k2, K2, yt, Ft)
         _stm_deriv(yt, Ft, mu, k3, K3)
-        yt[:] = y + h * k3
-        Ft[:, :] = F + h * K3
+        _axpy_stage(y, F, h, k3, K3, yt, Ft)
         _stm_deriv(yt, Ft, mu, k4, K4)
-        y += h * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0
-        F += h * (K1 + 2.0 * K2 + 2.0 * K3 + K4) / 6.0
+        c = h / 6.0
+        for i in range(6):
+            y[i] += c * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+            for j in range(6):
+                F[i, j] += c * (K1[i, j] + 2.0 * K2[i, j] + 2.0 * K3[i, j] + K4[i, j])
     Phi[:, :] = F
 
 
@@ -160,12 +181,13 @@ def verlet_jac(y: np.ndarray, dt: float, n_sub: int, mu: float, Phi: np.ndarray)
     ("Phi as the Jacobian of the propagation", paper section 2.1).
     """
     h = dt / n_sub
-    J = np.zeros((9, 9))
+    # with one step the Jacobian goes straight into Phi; more steps chain products
+    J = Phi if n_sub == 1 else np.empty((9, 9))
     G = np.empty((3, 3))
     a_new = np.empty(3)
-    Ftot = np.eye(9)
-    tmp = np.empty((9, 9))
-    for _ in range(n_sub):
+    Ftot = Phi
+    tmp = np.empty((9, 9)) if n_sub > 1 else Phi
+    for step in range(n_sub):
         for i in range(3):
             y[i] += h * y[3 + i] + 0.5 * h * h * y[6 + i]
         pm_accel_grad(y[:3], mu, a_new, G)
@@ -188,6 +210,8 @@ def verlet_jac(y: np.ndarray, dt: float, n_sub: int, mu: float, Phi: np.ndarray)
             J[3 + i, 3 + i] += 1.0
             J[3 + i, 6 + i] += 0.5 * h
         if n_sub == 1:
+            return
+        if step == 0:
             Ftot[:, :] = J
         else:
             for i in range(9):
@@ -197,7 +221,139 @@ def verlet_jac(y: np.ndarray, dt: float, n_sub: int, mu: float, Phi: np.ndarray)
                         s += J[i, m] * Ftot[m, j]
                     tmp[i, j] = s
             Ftot[:, :] = tmp
-    Phi[:, :] = Ftot
+
+
+@njit(cache=True)
+def field_accel_grad(
+    kern: object,
+    kdata: tuple,
+    t: float,
+    spin: np.ndarray,
+    r: np.ndarray,
+    a: np.ndarray,
+    G: np.ndarray,
+    work: np.ndarray,
+) -> None:
+    """Inertial acceleration and gradient of a body-fixed gravity kernel on a spinning body.
+
+    a_N = C g_B(C^T r_N), G_N = C G_B C^T with C = Rz(theta), theta = w t + wdot t^2 / 2
+    (``spin = [w, wdot]``). G_B by central differences of the kernel with 1 cm steps (the
+    kernels of :mod:`ejecta.gravity` give accelerations only); ``work`` is scratch (>= 12,).
+    """
+    th = spin[0] * t + 0.5 * spin[1] * t * t
+    c = np.cos(th)
+    s = np.sin(th)
+    rb = work[0:3]
+    gp = work[3:6]
+    gm = work[6:9]
+    ab = work[9:12]
+    rb[0] = c * r[0] + s * r[1]
+    rb[1] = -s * r[0] + c * r[1]
+    rb[2] = r[2]
+    kern(rb, kdata, ab)
+    a[0] = c * ab[0] - s * ab[1]
+    a[1] = s * ab[0] + c * ab[1]
+    a[2] = ab[2]
+    d = 0.01
+    GB = np.empty((3, 3))
+    for j in range(3):
+        rb[j] += d
+        kern(rb, kdata, gp)
+        rb[j] -= 2.0 * d
+        kern(rb, kdata, gm)
+        rb[j] += d
+        for i in range(3):
+            GB[i, j] = (gp[i] - gm[i]) / (2.0 * d)
+    for i in range(3):
+        for j in range(i + 1, 3):
+            v = 0.5 * (GB[i, j] + GB[j, i])  # a gradient field has a symmetric Jacobian
+            GB[i, j] = v
+            GB[j, i] = v
+    # G_N = C G_B C^T
+    C = np.empty((3, 3))
+    C[0, 0] = c
+    C[0, 1] = -s
+    C[0, 2] = 0.0
+    C[1, 0] = s
+    C[1, 1] = c
+    C[1, 2] = 0.0
+    C[2, 0] = 0.0
+    C[2, 1] = 0.0
+    C[2, 2] = 1.0
+    for i in range(3):
+        for j in range(3):
+            acc = 0.0
+            for p in range(3):
+                for q in range(3):
+                    acc += C[i, p] * GB[p, q] * C[j, q]
+            G[i, j] = acc
+
+
+@njit(cache=True)
+def _stm_deriv_field(
+    kern: object,
+    kdata: tuple,
+    t: float,
+    spin: np.ndarray,
+    y: np.ndarray,
+    F: np.ndarray,
+    dy: np.ndarray,
+    dF: np.ndarray,
+    work: np.ndarray,
+) -> None:
+    a = np.empty(3)
+    G = np.empty((3, 3))
+    field_accel_grad(kern, kdata, t, spin, y[:3], a, G, work)
+    for i in range(3):
+        dy[i] = y[3 + i]
+        dy[3 + i] = a[i]
+    for j in range(6):
+        for i in range(3):
+            dF[i, j] = F[3 + i, j]
+            dF[3 + i, j] = G[i, 0] * F[0, j] + G[i, 1] * F[1, j] + G[i, 2] * F[2, j]
+
+
+@njit(cache=True)
+def rk4_stm_field(
+    kern: object,
+    kdata: tuple,
+    t0: float,
+    spin: np.ndarray,
+    y: np.ndarray,
+    dt: float,
+    n_sub: int,
+    Phi: np.ndarray,
+) -> None:
+    """:func:`rk4_stm` in a body-fixed gravity field on a spinning body (see field_accel_grad)."""
+    h = dt / n_sub
+    F = np.eye(6)
+    k1 = np.empty(6)
+    k2 = np.empty(6)
+    k3 = np.empty(6)
+    k4 = np.empty(6)
+    K1 = np.empty((6, 6))
+    K2 = np.empty((6, 6))
+    K3 = np.empty((6, 6))
+    K4 = np.empty((6, 6))
+    yt = np.empty(6)
+    Ft = np.empty((6, 6))
+    work = np.empty(12)
+    t = t0
+    for _ in range(n_sub):
+        _stm_deriv_field(kern, kdata, t, spin, y, F, k1, K1, work)
+        _axpy_stage(y, F, 0.5 * h, k1, K1, yt, Ft)
+        _stm_deriv_field(kern, kdata, t + 0.5 * h, spin, yt, Ft, k2, K2, work)
+        _axpy_stage(y, F, 0.5 * h, k2, K2, yt, Ft)
+        _stm_deriv_field(kern, kdata, t + 0.5 * h, spin, yt, Ft, k3, K3, work)
+        _axpy_stage(y, F, h, k3, K3, yt, Ft)
+        _stm_deriv_field(kern, kdata, t + h, spin, yt, Ft, k4, K4, work)
+        c = h / 6.0
+        for i in range(6):
+            y[i] += c * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+            for j in range(6):
+                F[i, j] += c * (K1[i, j] + 2.0 * K2[i, j] + 2.0 * K3[i, j] + K4[i, j])
+        t += h
+    Phi[:, :] = F
 
 
 # ----------------------------------------------------------------------------------------------
@@ -384,26 +540,29 @@ def _predict(
     kind: int,
     x: np.ndarray,
     P: np.ndarray,
+    t0: float,
     dt: float,
     n_sub: int,
     mu: float,
     Qpar: np.ndarray,
     Phi: np.ndarray,
     tmp: np.ndarray,
+    use_field: bool,
+    kern: object,
+    kdata: tuple,
+    spin: np.ndarray,
 ) -> None:
     n = x.shape[0]
-    Phi[:, :] = 0.0
     nb = 9 if (kind == KIND_EKF18 or kind == KIND_CG18) else 6
-    blk = np.empty((nb, nb))
     for b in range(2):
         o = b * nb
-        y = x[o : o + nb].copy()
+        blk = Phi[o : o + nb, o : o + nb]
         if nb == 9:
-            verlet_jac(y, dt, n_sub, mu, blk)
+            verlet_jac(x[o : o + nb], dt, n_sub, mu, blk)
+        elif use_field:
+            rk4_stm_field(kern, kdata, t0, spin, x[o : o + nb], dt, n_sub, blk)
         else:
-            rk4_stm(y, dt, n_sub, mu, blk)
-        x[o : o + nb] = y
-        Phi[o : o + nb, o : o + nb] = blk
+            rk4_stm(x[o : o + nb], dt, n_sub, mu, blk)
     # P <- Phi P Phi^T exploiting the block-diagonal Phi
     for i in range(n):
         bi = (i // nb) * nb
@@ -465,6 +624,10 @@ def run_filter(
     max_rejects: int,
     K_sched: np.ndarray,
     store_K: bool,
+    use_field: bool,
+    kern: object,
+    kdata: tuple,
+    spin: np.ndarray,
 ) -> tuple:
     """Run one filter over a measurement history (paper eqs. 6-10, Joseph-form update).
 
@@ -493,6 +656,10 @@ def run_filter(
         NIS threshold above which a measurement is rejected (<= 0 disables gating).
     max_rejects : int
         Consecutive rejections after which the track is declared lost.
+    use_field, kern, kdata, spin
+        12-state models: propagate with the body-fixed gravity kernel ``kern(r_B, kdata, out)``
+        on a body spinning at ``spin = [w, wdot]`` (times are from the epoch where N = B)
+        instead of the point mass ``mu``.
 
     Returns
     -------
@@ -536,7 +703,10 @@ def run_filter(
     uu = np.empty(3)
     for k in range(T):
         if k > 0:
-            _predict(kind, x, P, times[k] - times[k - 1], n_sub, mu, Qpar, Phi, tmp)
+            _predict(
+                kind, x, P, times[k - 1], times[k] - times[k - 1], n_sub, mu, Qpar, Phi, tmp,
+                use_field, kern, kdata, spin,
+            )
         if valid[k] and status == STATUS_OK:
             # tangent axes at the predicted line(s) of sight, fixed for the iterations
             if form == 1:
@@ -557,7 +727,21 @@ def run_filter(
             xbar[:] = x
             m = 0
             ok = True
-            for it in range(max(1, n_iter)):
+            # a unit vector cannot tell u from -u in its tangent components: reject frames more
+            # than 60 deg off the prediction before the NIS gate (a reflection, another object)
+            cz = 0.0
+            dn = 0.0
+            for i in range(3):
+                d_i = x[i_p + i] - x[i_s + i]
+                cz += d_i * z_p[k, i]
+                dn += d_i * d_i
+            if cz < 0.5 * np.sqrt(dn):
+                ok = False
+                rejects += 1
+                if rejects > max_rejects:
+                    status = STATUS_LOST_GATE
+                    t_lost = k
+            for it in range(max(1, n_iter) if ok else 0):
                 m = measure(x, i_s, i_p, form, use_bennu, eps_p, eps_b, E, h, H, R)
                 # measurement vector in the form's coordinates
                 if form == 0:
@@ -639,32 +823,36 @@ def run_filter(
             if ok:
                 rejects = 0
                 accepted[k] = True
-                # Joseph form: P = (I - K H) P (I - K H)^T + K R K^T
+                # Joseph form P = (I - K H) P (I - K H)^T + K R K^T, evaluated with the
+                # structure of H (only the 6 position columns are non-zero):
+                # A P = P - K (H P), then (A P) A^T = A P - (A P H^T) K^T.
+                # H P = (P H^T)^T is PHt^T, computed at the (final) iterate's H.
                 for i in range(n):
-                    for j in range(n):
-                        s = 1.0 if i == j else 0.0
-                        for r_ in range(m):
-                            s -= K[i, r_] * H[r_, j]
-                        A[i, j] = s
-                for i in range(n):
-                    for j in range(n):
+                    for r_ in range(m):
                         s = 0.0
-                        for c in range(n):
-                            s += A[i, c] * P[c, j]
+                        for j in range(3):
+                            s += P[i, i_s + j] * H[r_, i_s + j] + P[i, i_p + j] * H[r_, i_p + j]
+                        PHt[i, r_] = s
+                for i in range(n):
+                    for j in range(n):
+                        s = P[i, j]
+                        for r_ in range(m):
+                            s -= K[i, r_] * PHt[j, r_]
                         tmp[i, j] = s
                 for i in range(n):
                     for r_ in range(m):
                         s = 0.0
+                        for j in range(3):
+                            s += tmp[i, i_s + j] * H[r_, i_s + j] + tmp[i, i_p + j] * H[r_, i_p + j]
+                        col_ = 0.0
                         for c in range(m):
-                            s += K[i, c] * R[c, r_]
-                        PHt[i, r_] = s
+                            col_ += K[i, c] * R[c, r_]
+                        A[i, r_] = col_ - s  # K R - A P H^T  (n x m), reusing A's storage
                 for i in range(n):
                     for j in range(i, n):
-                        s = 0.0
-                        for c in range(n):
-                            s += tmp[i, c] * A[j, c]
+                        s = tmp[i, j]
                         for r_ in range(m):
-                            s += PHt[i, r_] * K[j, r_]
+                            s += A[i, r_] * K[j, r_]
                         P[i, j] = s
                         P[j, i] = s
                 if store_K:
@@ -726,7 +914,7 @@ def occulted(r_s: np.ndarray, r_p: np.ndarray, radius: float) -> np.ndarray:
         c0 = r_s[k, 0] + s * dx0
         c1 = r_s[k, 1] + s * dx1
         c2 = r_s[k, 2] + s * dx2
-        out[k] = c0 * c0 + c1 * c1 + c2 * c2 < radius * radius
+        out[k] = c0 * c0 + c1 * c1 + c2 * c2 < radius * radius * (1.0 - 1e-9)
     return out
 
 
@@ -811,7 +999,9 @@ def batch_normal(
         for a in range(2):
             zv[a] = E[a, 0] * z_p[k, 0] + E[a, 1] * z_p[k, 1] + E[a, 2] * z_p[k, 2]
             if use_bennu:
-                zv[2 + a] = E[2 + a, 0] * z_b[k, 0] + E[2 + a, 1] * z_b[k, 1] + E[2 + a, 2] * z_b[k, 2]
+                zv[2 + a] = (
+                    E[2 + a, 0] * z_b[k, 0] + E[2 + a, 1] * z_b[k, 1] + E[2 + a, 2] * z_b[k, 2]
+                )
         # H Phi(t_k, t_0), with Phi block-diagonal (spacecraft, particle)
         for r_ in range(m):
             for j in range(6):

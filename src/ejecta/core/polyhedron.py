@@ -202,6 +202,36 @@ def potential_at(r: np.ndarray, data: tuple) -> float:
 
 
 @njit(cache=True, fastmath=True)
+def potential_omega_at(r: np.ndarray, data: tuple) -> tuple:
+    """``(U [m^2/s^2], sum of facet solid angles)`` at r (3,) [m] in one pass (no acceleration).
+
+    The solid-angle sum is 4 pi inside, 0 outside (W&S 1997 eq. 16).
+    """
+    grho, verts, faces, fnorm, edges, edyad, elen = data
+    nv = verts.shape[0]
+    rel = np.empty((nv, 3))
+    rn = np.empty(nv)
+    _relative(r, verts, rel, rn)
+    u = 0.0
+    for e in range(edges.shape[0]):
+        i = edges[e, 0]
+        le = _edge_log(rn, elen, e, i, edges[e, 1])
+        x, y, z = rel[i, 0], rel[i, 1], rel[i, 2]
+        ex = edyad[e, 0] * x + edyad[e, 3] * y + edyad[e, 4] * z
+        ey = edyad[e, 3] * x + edyad[e, 1] * y + edyad[e, 5] * z
+        ez = edyad[e, 4] * x + edyad[e, 5] * y + edyad[e, 2] * z
+        u += (x * ex + y * ey + z * ez) * le
+    om = 0.0
+    for f in range(faces.shape[0]):
+        i = faces[f, 0]
+        w = _solid_angle(rel, rn, i, faces[f, 1], faces[f, 2])
+        d = fnorm[f, 0] * rel[i, 0] + fnorm[f, 1] * rel[i, 1] + fnorm[f, 2] * rel[i, 2]
+        u -= d * d * w
+        om += w
+    return 0.5 * grho * u, om
+
+
+@njit(cache=True, fastmath=True)
 def solid_angle_sum(r: np.ndarray, verts: np.ndarray, faces: np.ndarray) -> float:
     """Sum of signed facet solid angles seen from r: 4 pi inside, 0 outside, 2 pi on a face."""
     nv = verts.shape[0]

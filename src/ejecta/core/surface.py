@@ -249,6 +249,69 @@ def build_grid(verts: np.ndarray, faces: np.ndarray, nlat: int, nlon: int) -> tu
 
 
 @njit(cache=True)
+def neighbourhood_rmax(cell_rmax: np.ndarray, nlat: int, nlon: int, alpha: float) -> np.ndarray:
+    """Largest ``cell_rmax`` over all cells within angle ``alpha`` [rad] of each cell.
+
+    Gives a rigorous lower bound of the distance from a point p (|p| = r, in cell c) to the
+    surface: ``min(r - rmax_nb[c], r sin(alpha))`` (surface points within alpha of p's direction
+    lie below rmax_nb; the others are at least r sin(alpha) away), which lets the integrator
+    space its surface samples by the clearance instead of a fixed length.
+    """
+    dlat = np.pi / nlat
+    dlo = 2.0 * np.pi / nlon
+    out = np.zeros(nlat * nlon)
+    ki = int(np.ceil(alpha / dlat)) + 1
+    for i in range(nlat):
+        for j in range(nlon):
+            m = 0.0
+            for ii in range(max(0, i - ki), min(nlat - 1, i + ki) + 1):
+                # Points within alpha of each other differ in longitude by at most
+                # asin(sin(alpha) / cos(lat)); the row's edge nearest a pole bounds lat.
+                lat_pole = max(abs(ii * dlat - 0.5 * np.pi), abs((ii + 1) * dlat - 0.5 * np.pi))
+                if alpha >= 0.5 * np.pi - lat_pole - 1e-12:
+                    kj = nlon
+                else:
+                    dl = np.arcsin(min(1.0, np.sin(alpha) / np.cos(lat_pole)))
+                    kj = int(np.ceil(dl / dlo)) + 1
+                if 2 * kj + 1 >= nlon:
+                    for jj in range(nlon):
+                        m = max(m, cell_rmax[ii * nlon + jj])
+                else:
+                    for jj in range(j - kj, j + kj + 1):
+                        m = max(m, cell_rmax[ii * nlon + (jj % nlon)])
+            out[i * nlon + j] = m
+    return out
+
+
+@njit(cache=True)
+def clearance(
+    x: float,
+    y: float,
+    z: float,
+    nlat: int,
+    nlon: int,
+    rmax_nb: np.ndarray,
+    r_bound: float,
+    sin_alpha: np.ndarray,
+) -> float:
+    """Lower bound [m] of the distance from body-fixed (x, y, z) to the surface (0 if unknown).
+
+    ``rmax_nb`` (L, C) and ``sin_alpha`` (L,): neighbourhood maxima for L angles (each gives a
+    valid bound; the best is returned).
+    """
+    r = np.sqrt(x * x + y * y + z * z)
+    best = r - r_bound
+    if best >= r * sin_alpha[sin_alpha.shape[0] - 1]:
+        return best
+    c = cell_index(x, y, z, nlat, nlon)
+    for k in range(sin_alpha.shape[0]):
+        d = min(r - rmax_nb[k, c], r * sin_alpha[k])
+        if d > best:
+            best = d
+    return max(best, 0.0)
+
+
+@njit(cache=True)
 def inside(
     x: float,
     y: float,

@@ -44,38 +44,56 @@ def subsets(n: int, k: int = 5) -> np.ndarray:
 
 @njit(cache=True)
 def _normal_of(A: np.ndarray, s: np.ndarray, out: np.ndarray) -> bool:
-    """Unit normal of the hyperplane through columns ``A[:, s]`` (6x5) by cofactors.
+    """Unit normal of the hyperplane through columns ``A[:, s]`` (6x5), sign arbitrary.
 
-    Returns False when the columns are (numerically) rank-deficient.
+    Modified Gram-Schmidt with one re-orthogonalisation pass, then the residual of the basis
+    vector e_k least covered by the 5 columns. Returns False when a column is (numerically) in
+    the span of the previous ones (relative residual < 1e-10): the subset spans no hyperplane.
     """
-    m = np.empty((5, 5))
-    scale = 1.0
+    q = np.empty((5, 6))
+    v = np.empty(6)
     for c in range(5):
-        nc = 0.0
+        n0 = 0.0
         for r in range(6):
-            nc += A[r, s[c]] * A[r, s[c]]
-        scale *= np.sqrt(nc)
-    if scale == 0.0:
-        return False
-    norm2 = 0.0
-    for k in range(6):
-        rr = 0
+            v[r] = A[r, s[c]]
+            n0 += v[r] * v[r]
+        if n0 == 0.0:
+            return False
+        for _ in range(2):
+            for k in range(c):
+                d = 0.0
+                for r in range(6):
+                    d += q[k, r] * v[r]
+                for r in range(6):
+                    v[r] -= d * q[k, r]
+        nv = 0.0
         for r in range(6):
-            if r == k:
-                continue
-            for c in range(5):
-                m[rr, c] = A[r, s[c]]
-            rr += 1
-        d = np.linalg.det(m)
-        if k % 2 == 1:
-            d = -d
-        out[k] = d
-        norm2 += d * d
-    nrm = np.sqrt(norm2)
-    if nrm < _DEGENERATE * scale:
-        return False
+            nv += v[r] * v[r]
+        if nv < _DEGENERATE * _DEGENERATE * n0:
+            return False
+        nv = np.sqrt(nv)
+        for r in range(6):
+            q[c, r] = v[r] / nv
+    kbest = 0
+    cover_best = 2.0
     for k in range(6):
-        out[k] /= nrm
+        cov = 0.0
+        for c in range(5):
+            cov += q[c, k] * q[c, k]
+        if cov < cover_best:
+            cover_best = cov
+            kbest = k
+    for r in range(6):
+        out[r] = 0.0
+    out[kbest] = 1.0
+    for _ in range(2):
+        for c in range(5):
+            d = out @ q[c]
+            for r in range(6):
+                out[r] -= d * q[c, r]
+    nrm = np.sqrt(np.sum(out * out))
+    for r in range(6):
+        out[r] /= nrm
     return True
 
 
@@ -247,14 +265,18 @@ def failure_terms(A: np.ndarray, subs: np.ndarray, objective: int) -> np.ndarray
             else:
                 hm -= v
         if objective == 1:
-            out[si, 0, 0] = hp
-            out[si, 1, 0] = hm
+            out[si, 0, 0] = min(hp, hm)
+            out[si, 1, 0] = max(hp, hm)
             continue
         for j in range(N):
             if on[j]:
                 continue
-            out[si, 0, j] = hp - max(p[j], 0.0)
-            out[si, 1, j] = hm - max(-p[j], 0.0)
+            # Sides in canonical (sorted) order: the normal's sign is arbitrary, and a sign
+            # flip between neighbouring layouts must not swap terms under finite differences.
+            ta = hp - max(p[j], 0.0)
+            tb = hm - max(-p[j], 0.0)
+            out[si, 0, j] = min(ta, tb)
+            out[si, 1, j] = max(ta, tb)
     return out
 
 
@@ -268,3 +290,108 @@ def failure_terms_batch(As: np.ndarray, subs: np.ndarray, objective: int) -> np.
     for k in prange(P):
         out[k, :] = failure_terms(As[k], subs, objective).ravel()
     return out
+
+
+# ---------------------------------------------------------------------- 6-DOF rigid body
+# State y (16,): r_N (3) [m], v_N (3) [m/s], q_NB (4, scalar first, body -> inertial),
+# w_B (3) [rad/s], h_w_B (3) wheel momentum [N m s].
+
+
+@njit(cache=True)
+def _quat_to_dcm(q: np.ndarray) -> np.ndarray:
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+@njit(cache=True)
+def _rb_deriv(
+    y: np.ndarray,
+    f_B: np.ndarray,
+    l_B: np.ndarray,
+    tau_w: np.ndarray,
+    mass: float,
+    J: np.ndarray,
+    Jinv: np.ndarray,
+) -> np.ndarray:
+    """Euler's rigid-body equations with a wheel cluster (Hughes 1986, Spacecraft Attitude
+    Dynamics, eq. for gyrostats): J dw/dt = L - tau_w - w x (J w + h_w), dh_w/dt = tau_w."""
+    d = np.empty(16)
+    q = y[6:10]
+    C = _quat_to_dcm(q)
+    a = C @ f_B / mass
+    d[0:3] = y[3:6]
+    d[3:6] = a
+    w = y[10:13]
+    d[6] = -0.5 * (q[1] * w[0] + q[2] * w[1] + q[3] * w[2])
+    d[7] = 0.5 * (q[0] * w[0] + q[2] * w[2] - q[3] * w[1])
+    d[8] = 0.5 * (q[0] * w[1] + q[3] * w[0] - q[1] * w[2])
+    d[9] = 0.5 * (q[0] * w[2] + q[1] * w[1] - q[2] * w[0])
+    H = J @ w + y[13:16]
+    gyro = np.array(
+        [w[1] * H[2] - w[2] * H[1], w[2] * H[0] - w[0] * H[2], w[0] * H[1] - w[1] * H[0]]
+    )
+    d[10:13] = Jinv @ (l_B - tau_w - gyro)
+    d[13:16] = tau_w
+    return d
+
+
+@njit(cache=True)
+def pwm_period(
+    y: np.ndarray,
+    on_time: np.ndarray,
+    W: np.ndarray,
+    thrust: np.ndarray,
+    dt: float,
+    tau_w: np.ndarray,
+    mass: float,
+    J: np.ndarray,
+    Jinv: np.ndarray,
+    max_step: float,
+) -> np.ndarray:
+    """Advance the 6-DOF state over one PWM period with exact switching instants.
+
+    Thruster i fires at ``thrust[i]`` [N] during ``[0, on_time[i]]`` of the period ``dt`` [s]
+    (pulses start together, the usual PWM convention); the wrench is piecewise constant between
+    switching times, each piece integrated by classical RK4 with steps <= ``max_step`` [s].
+    ``W`` (6, N) is the wrench matrix [u; r x u]. Returns the new state (16,), quaternion
+    renormalised.
+    """
+    n = on_time.shape[0]
+    times = np.empty(n + 2)
+    times[0] = 0.0
+    for i in range(n):
+        times[i + 1] = min(max(on_time[i], 0.0), dt)
+    times[n + 1] = dt
+    times = np.sort(times)
+    x = y.copy()
+    for k in range(n + 1):
+        t_a = times[k]
+        t_b = times[k + 1]
+        span = t_b - t_a
+        if span <= 0.0:
+            continue
+        mid = 0.5 * (t_a + t_b)
+        wr = np.zeros(6)
+        for i in range(n):
+            if on_time[i] > mid:
+                for r in range(6):
+                    wr[r] += W[r, i] * thrust[i]
+        f_B = wr[0:3].copy()
+        l_B = wr[3:6].copy()
+        m = int(np.ceil(span / max_step))
+        h = span / m
+        for _ in range(m):
+            k1 = _rb_deriv(x, f_B, l_B, tau_w, mass, J, Jinv)
+            k2 = _rb_deriv(x + 0.5 * h * k1, f_B, l_B, tau_w, mass, J, Jinv)
+            k3 = _rb_deriv(x + 0.5 * h * k2, f_B, l_B, tau_w, mass, J, Jinv)
+            k4 = _rb_deriv(x + h * k3, f_B, l_B, tau_w, mass, J, Jinv)
+            x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        qn = np.sqrt(np.sum(x[6:10] * x[6:10]))
+        x[6:10] = x[6:10] / qn
+    return x

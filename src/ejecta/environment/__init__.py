@@ -9,6 +9,13 @@ The concept paper's first section (characterise the particles that Bennu ejects)
 - :mod:`~ejecta.environment.analysis` (outcome split, observed per day, biases, double-top).
 """
 
+from ejecta.environment.analysis import (
+    landing_latitude_histogram,
+    mass_redeposition,
+    observation_biases,
+    observed_per_day,
+    summary,
+)
 from ejecta.environment.config import (
     CameraConfig,
     DynamicsConfig,
@@ -17,13 +24,6 @@ from ejecta.environment.config import (
     ObservationConfig,
     OrbitConfig,
     SunConfig,
-)
-from ejecta.environment.analysis import (
-    landing_latitude_histogram,
-    mass_redeposition,
-    observation_biases,
-    observed_per_day,
-    summary,
 )
 from ejecta.environment.launch import cone_directions, default_body, launch_states, sample_launches
 from ejecta.environment.observation import Camera, Mothership, observe

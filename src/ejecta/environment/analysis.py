@@ -70,24 +70,29 @@ def observed_per_day(table: pd.DataFrame) -> pd.DataFrame:
     days = np.arange(day.max() + 1) if len(day) else np.arange(0)
     launched = g.size().reindex(days, fill_value=0)
     observed = g["observed"].sum().reindex(days, fill_value=0)
-    return pd.DataFrame({"day": days, "launched": launched.to_numpy(),
-                         "observed": observed.to_numpy().astype(int)})
+    return pd.DataFrame(
+        {"day": days, "launched": launched.to_numpy(), "observed": observed.to_numpy().astype(int)}
+    )
 
 
 def observation_biases(table: pd.DataFrame) -> pd.DataFrame:
     """Medians of size, launch speed and flight time in the launched vs the observed sample,
     and the outcome split of each (the observed sample's biases)."""
     rows = {}
-    for name, sel in (("launched", np.ones(len(table), bool)),
-                      ("observed", table["observed"].to_numpy(bool))):
+    for name, sel in (
+        ("launched", np.ones(len(table), bool)),
+        ("observed", table["observed"].to_numpy(bool)),
+    ):
         t = table[sel]
         rows[name] = {
             "n": int(sel.sum()),
             "median_diameter_m": float(t["diameter_m"].median()) if len(t) else math.nan,
             "median_speed_rel_m_s": float(t["speed_rel_m_s"].median()) if len(t) else math.nan,
             "median_flight_h": float(t["flight_time_s"].median() / 3600.0) if len(t) else math.nan,
-            **{f"fraction_{o}": float((t["outcome"] == o).mean()) if len(t) else math.nan
-               for o in OUTCOMES},
+            **{
+                f"fraction_{o}": float((t["outcome"] == o).mean()) if len(t) else math.nan
+                for o in OUTCOMES
+            },
         }
     return pd.DataFrame(rows).T
 
@@ -106,16 +111,21 @@ def landing_latitude_histogram(table: pd.DataFrame, bin_deg: float = 10.0) -> pd
     n_land, _ = np.histogram(landed, edges)
     n_launch, _ = np.histogram(launched, edges)
     area = 0.5 * (np.sin(np.radians(edges[1:])) - np.sin(np.radians(edges[:-1])))
-    return pd.DataFrame({
-        "lat_lo": edges[:-1], "lat_hi": edges[1:],
-        "launched": n_launch, "landed": n_land,
-        "launched_per_area": n_launch / max(len(launched), 1) / area,
-        "landed_per_area": n_land / max(len(landed), 1) / area,
-    })
+    return pd.DataFrame(
+        {
+            "lat_lo": edges[:-1],
+            "lat_hi": edges[1:],
+            "launched": n_launch,
+            "landed": n_land,
+            "launched_per_area": n_launch / max(len(launched), 1) / area,
+            "landed_per_area": n_land / max(len(landed), 1) / area,
+        }
+    )
 
 
-def mass_redeposition(table: pd.DataFrame,
-                      bands: tuple[float, ...] = (0.0, 20.0, 40.0, 60.0, 90.0)) -> pd.DataFrame:
+def mass_redeposition(
+    table: pd.DataFrame, bands: tuple[float, ...] = (0.0, 20.0, 40.0, 60.0, 90.0)
+) -> pd.DataFrame:
     """Mass launched from and landing in |latitude| bands, and the net per unit area.
 
     Parameters
@@ -145,12 +155,17 @@ def mass_redeposition(table: pd.DataFrame,
     lost_m, _ = np.histogram(la[~landed], e, weights=m[~landed])
     landed_m, _ = np.histogram(ll[landed], e, weights=m[landed])
     area = np.sin(np.radians(e[1:])) - np.sin(np.radians(e[:-1]))
-    df = pd.DataFrame({
-        "abs_lat_lo": e[:-1], "abs_lat_hi": e[1:],
-        "mass_launched_kg": launched_m, "mass_landed_kg": landed_m,
-        "net_kg": landed_m - launched_m, "mass_not_returned_kg": lost_m,
-        "area_fraction": area,
-    })
+    df = pd.DataFrame(
+        {
+            "abs_lat_lo": e[:-1],
+            "abs_lat_hi": e[1:],
+            "mass_launched_kg": launched_m,
+            "mass_landed_kg": landed_m,
+            "net_kg": landed_m - launched_m,
+            "mass_not_returned_kg": lost_m,
+            "area_fraction": area,
+        }
+    )
     df["net_per_area_kg"] = df["net_kg"] / df["area_fraction"]
     df.attrs["equatorward"] = bool(df["net_kg"].iloc[0] > 0 and df["net_kg"].iloc[-1] < 0)
     return df

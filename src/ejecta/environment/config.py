@@ -199,7 +199,10 @@ class CameraConfig(StrictModel):
         Smallest diameter detected at ``ref_range_m`` and zero phase [m]. A particle of
         diameter D at range r and phase angle alpha is detected when
         D sqrt(Phi(alpha)) / r >= min_diameter_at_ref_m / ref_range_m (reflected flux ~ D^2
-        Phi / r^2, Phi the Lambert-sphere phase function).
+        Phi / r^2, Phi the Lambert-sphere phase function). The default 3.5 mm at 1 km is
+        *calibrated*: with the default orbit and cadence it makes the ``paper`` preset's
+        ~26 launches/day yield ~13 observed/day, the ratio the concept paper reports; it is not
+        a NavCam 2 sensitivity figure.
     ref_range_m : float
         Reference range of the detection limit [m].
     cadence_s : float
@@ -213,7 +216,7 @@ class CameraConfig(StrictModel):
 
     fov_deg: tuple[float, float] = (44.0, 32.0)
     pointing: Literal["nadir", "sun_opposite"] = "nadir"
-    min_diameter_at_ref_m: float = Field(default=0.01, gt=0.0)
+    min_diameter_at_ref_m: float = Field(default=0.0035, gt=0.0)
     ref_range_m: float = Field(default=1000.0, gt=0.0)
     cadence_s: float = Field(default=300.0, gt=0.0)
     min_track_frames: int = Field(default=3, ge=1)
@@ -257,16 +260,13 @@ class EnvironmentScenario(StrictModel):
 
 
 def deep_merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
-    """Recursively merge ``override`` onto ``base`` (a distribution with a new ``kind``
-    replaces the old one whole, so keys of different kinds never mix)."""
+    """Recursively merge ``override`` onto ``base``. A table with a ``kind`` key (a
+    distribution) replaces the old one whole, so keys of different laws never mix."""
     out = dict(base)
     for k, v in override.items():
         b = out.get(k)
-        if isinstance(v, dict) and isinstance(b, dict) and v.get("kind", b.get("kind")) == b.get(
-            "kind"
-        ):
+        if isinstance(v, dict) and isinstance(b, dict) and "kind" not in v:
             out[k] = deep_merge(b, v)
         else:
             out[k] = v
     return out
-

@@ -31,8 +31,11 @@ def demo_launch_model(n: int) -> Any:
     """The demo's launch model: ``n`` particles per day on average, speeds U(5, 25) cm/s."""
     return resolve_launch_model(
         "paper",
-        {"name": "demo", "event_rate_per_day": float(n),
-         "speed_m_s": Uniform(low=0.05, high=0.25).model_dump()},
+        {
+            "name": "demo",
+            "event_rate_per_day": float(n),
+            "speed_m_s": Uniform(low=0.05, high=0.25).model_dump(),
+        },
     )
 
 
@@ -56,24 +59,39 @@ def run_demo(
     body = default_body()
     sun = SunConfig()
     t0 = time.perf_counter()
-    table = run_population(model, 1.0, seed, body=body, dynamics=dyn, sun=sun,
-                           observation=ObservationConfig(), progress=progress, chunk_size=32)
+    table = run_population(
+        model,
+        1.0,
+        seed,
+        body=body,
+        dynamics=dyn,
+        sun=sun,
+        observation=ObservationConfig(),
+        progress=progress,
+        chunk_size=32,
+    )
     elapsed = time.perf_counter() - t0
     write_table(table, out / "particles.parquet")
     s = summary(table)
     s["elapsed_s"] = elapsed
     s["body"] = repr(body)
-    write_manifest(out, seed=seed, config={"launch_model": model, "dynamics": dyn, "sun": sun,
-                                           "n": n}, command="environment demo",
-                   extra={"preset": model.name, "summary": s})
+    write_manifest(
+        out,
+        seed=seed,
+        config={"launch_model": model, "dynamics": dyn, "sun": sun, "n": n},
+        command="environment demo",
+        extra={"preset": model.name, "summary": s},
+    )
     (out / "summary.json").write_text(json.dumps(s, indent=2, default=str))
 
     from ejecta.plotting.environment import fig_trajectories, trajectories_html
 
-    rows = np.sort(np.random.default_rng(seed).choice(len(table), size=min(n_plot, len(table)),
-                                                      replace=False))
-    traj, valid = sample_trajectories(table, body, dyn, sun, rows=rows, dt_s=60.0,
-                                      t_max_s=min(t_max_h, 12.0) * 3600.0)
+    rows = np.sort(
+        np.random.default_rng(seed).choice(len(table), size=min(n_plot, len(table)), replace=False)
+    )
+    traj, valid = sample_trajectories(
+        table, body, dyn, sun, rows=rows, dt_s=60.0, t_max_s=min(t_max_h, 12.0) * 3600.0
+    )
     outcome = table["outcome"].to_numpy()[rows]
     fig = fig_trajectories(traj, valid, outcome, body, table)
     fig.savefig(out / "demo.png", dpi=110)

@@ -241,10 +241,7 @@ class Bands(StrictModel):
             w = np.asarray(self.weights, dtype=float)
         elif self.area_weighted:
             w = np.array(
-                [
-                    math.sin(math.radians(hi)) - math.sin(math.radians(lo))
-                    for lo, hi in self.edges
-                ]
+                [math.sin(math.radians(hi)) - math.sin(math.radians(lo)) for lo, hi in self.edges]
             )
         else:
             w = np.array([hi - lo for lo, hi in self.edges], dtype=float)
@@ -289,8 +286,11 @@ Distribution = Annotated[
 ]
 
 
-def sample(dist: Fixed | Uniform | PowerLaw | LogNormal | Exponential | Bands,
-           rng: np.random.Generator, n: int) -> np.ndarray:
+def sample(
+    dist: Fixed | Uniform | PowerLaw | LogNormal | Exponential | Bands,
+    rng: np.random.Generator,
+    n: int,
+) -> np.ndarray:
     """Draw ``n`` float64 samples of ``dist`` from ``rng``.
 
     Raises

@@ -13,9 +13,10 @@ Algorithm (one row per particle):
 3. Each particle of event ``e``, from stream ``case_rng(seed, d, 1, e)``: a speed relative to
    the rotating surface, a direction in a cone about the facet normal, a diameter; mass =
    density pi D^3 / 6.
-4. Launch state: r_B on the surface; v_B = speed * direction (relative to ``B``); inertial
-   v_N = C_NB(t) (v_B + w x r_B). Bennu's surface moves at w R cos(lat) ~ 10 cm/s at the
-   equator, as fast as the launches themselves, so the frame matters.
+4. Launch state: r_B one particle radius above the surface point along the facet normal
+   (the centre of a sphere resting on the facet); v_B = speed * direction (relative to
+   ``B``); inertial v_N = C_NB(t) (v_B + w x r_B). Bennu's surface moves at w R cos(lat)
+   ~ 10 cm/s at the equator, as fast as the launches themselves, so the frame matters.
 """
 
 from __future__ import annotations
@@ -225,7 +226,8 @@ def sample_launches(
         speed, direc, cone_deg, dia = np.zeros(0), np.zeros((0, 3)), np.zeros(0), np.zeros(0)
 
     t_p = t_e[idx]
-    r_B = r_site[idx]
+    # the particle's centre starts one radius above the surface point, along the facet normal
+    r_B = r_site[idx] + 0.5 * dia[:, None] * normal_site[idx]
     v_rel = speed[:, None] * direc
     r_N, v_N = launch_states(body, t_p, r_B, v_rel) if idx.size else (r_B, v_rel)
     rho = model.particle_density_kg_m3

@@ -95,7 +95,9 @@ def classify_outcomes(end_code: np.ndarray, revolutions: np.ndarray) -> np.ndarr
     return out
 
 
-def resolve_launch_model(preset: LaunchModel | str, overrides: dict[str, Any] | None) -> LaunchModel:
+def resolve_launch_model(
+    preset: LaunchModel | str, overrides: dict[str, Any] | None
+) -> LaunchModel:
     """A preset (or model) with scenario overrides merged key by key, validated."""
     base = get_preset(preset) if isinstance(preset, str) else preset
     if not overrides:
@@ -142,17 +144,6 @@ def _resolve_body(body: Any) -> Any:
 # -- propagation -------------------------------------------------------------------------------
 
 
-def _gravity_name(name: str) -> str:
-    from ejecta.gravity import GRAVITY_MODELS
-
-    if name == "fast" and "fast" not in GRAVITY_MODELS:  # until the fast field lands
-        import warnings
-
-        warnings.warn("gravity 'fast' not available; using the exact polyhedron", stacklevel=3)
-        return "polyhedron"
-    return name
-
-
 def _propagate(
     body: Any,
     t_launch: np.ndarray,
@@ -168,8 +159,11 @@ def _propagate(
     """One ``propagate_batch`` call on absolute times (t0 = launch time per particle)."""
     kwargs: dict[str, Any] = {}
     if dyn.srp:
-        kwargs["srp"] = {"diameter": diameter, "density": density,
-                         "cr": dyn.radiation_pressure_efficiency}
+        kwargs["srp"] = {
+            "diameter": diameter,
+            "density": density,
+            "cr": dyn.radiation_pressure_efficiency,
+        }
     if sun.epoch_tdb_s is not None:
         kwargs["epoch_tdb"] = sun.epoch_tdb_s
     horizon = dyn.t_max_s if t_max_s is None else t_max_s
@@ -178,7 +172,7 @@ def _propagate(
         r0_N,
         v0_N,
         t_launch + horizon,
-        gravity=_gravity_name(dyn.gravity),
+        gravity=dyn.gravity,
         t0=t_launch,
         rtol=dyn.rtol,
         tide=dyn.tide,
@@ -254,8 +248,11 @@ def propagate_launches(
         "land_facet": facet.astype(np.int64),
     }
     if obs_on:
-        valid = (np.asarray(res.valid, dtype=bool) & (out_t[None, :] > t_l[:, None])
-                 & (out_t[None, :] <= t_end[:, None]))
+        valid = (
+            np.asarray(res.valid, dtype=bool)
+            & (out_t[None, :] > t_l[:, None])
+            & (out_t[None, :] <= t_end[:, None])
+        )
         # frames outside the flight are masked; park them far away so no geometry test trips
         traj_N = np.where(valid[..., None], np.asarray(res.trajectories, dtype=float), 1e9)
         ob = observe(traj_N, out_t, valid, diameter, body, observation, sun)
@@ -275,8 +272,13 @@ def propagate_launches(
     return pd.DataFrame(cols, index=launches.index)
 
 
-def _chunk_task(body_spec: tuple, launches: pd.DataFrame, dyn: DynamicsConfig, sun: SunConfig,
-                obs: ObservationConfig) -> pd.DataFrame:
+def _chunk_task(
+    body_spec: tuple,
+    launches: pd.DataFrame,
+    dyn: DynamicsConfig,
+    sun: SunConfig,
+    obs: ObservationConfig,
+) -> pd.DataFrame:
     body = _body_from_spec(body_spec)
     return propagate_launches(launches, body, dyn, sun, obs)
 
@@ -357,8 +359,9 @@ def run_population(
 
         with dask_client(workers, scheduler) as client:
             spec_f = client.scatter(spec, broadcast=True)
-            futs = [client.submit(_chunk_task, spec_f, ch, dyn, sun, obs, pure=False)
-                    for ch in chunks]
+            futs = [
+                client.submit(_chunk_task, spec_f, ch, dyn, sun, obs, pure=False) for ch in chunks
+            ]
             order = {f.key: i for i, f in enumerate(futs)}
             got: dict[int, pd.DataFrame] = {}
             done = 0
@@ -387,8 +390,11 @@ def default_dynamics(preset_name: str) -> DynamicsConfig:
     return DynamicsConfig()
 
 
-def run_scenario(scenario: EnvironmentScenario, progress: Callable[[int, int], None] | None = None,
-                 **overrides: Any) -> tuple[pd.DataFrame, dict[str, Any]]:
+def run_scenario(
+    scenario: EnvironmentScenario,
+    progress: Callable[[int, int], None] | None = None,
+    **overrides: Any,
+) -> tuple[pd.DataFrame, dict[str, Any]]:
     """Run a validated scenario; returns (table, resolved config dict for the manifest)."""
     sc = scenario.model_copy(update={k: v for k, v in overrides.items() if v is not None})
     model = resolve_launch_model(sc.preset, sc.launch)
@@ -396,9 +402,17 @@ def run_scenario(scenario: EnvironmentScenario, progress: Callable[[int, int], N
     body: Any = sc.shape_path if sc.shape_path else None
     t0 = time.perf_counter()
     table = run_population(
-        model, sc.days, sc.seed, body=body, dynamics=dyn, sun=sc.sun,
-        observation=sc.observation, workers=sc.workers, scheduler=sc.scheduler,
-        chunk_size=sc.chunk_size, progress=progress,
+        model,
+        sc.days,
+        sc.seed,
+        body=body,
+        dynamics=dyn,
+        sun=sc.sun,
+        observation=sc.observation,
+        workers=sc.workers,
+        scheduler=sc.scheduler,
+        chunk_size=sc.chunk_size,
+        progress=progress,
     )
     resolved = {
         "scenario": sc.model_dump(mode="json"),
@@ -449,9 +463,18 @@ def sample_trajectories(
         one = sub.iloc[k : k + 1]
         t_l = one["launch_time_s"].to_numpy(float)
         ts = t_l[0] + taus
-        res = _propagate(body, t_l, vectors(one, "r0_N"), vectors(one, "v0_N"),
-                         one["diameter_m"].to_numpy(float), one["density_kg_m3"].to_numpy(float),
-                         dynamics, sun, ts, t_max_s=horizon)
+        res = _propagate(
+            body,
+            t_l,
+            vectors(one, "r0_N"),
+            vectors(one, "v0_N"),
+            one["diameter_m"].to_numpy(float),
+            one["density_kg_m3"].to_numpy(float),
+            dynamics,
+            sun,
+            ts,
+            t_max_s=horizon,
+        )
         r_N = np.asarray(res.trajectories, dtype=float)[0]
         ok = np.asarray(res.valid, dtype=bool)[0] & (ts <= float(res.t_end[0]))
         C = np.asarray(body.dcm_NB(ts)).reshape(-1, 3, 3)

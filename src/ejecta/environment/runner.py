@@ -77,8 +77,13 @@ def run_and_write(
     red = mass_redeposition(table)
     red.to_csv(out / "redeposition.csv", index=False)
     s["redeposition_equatorward"] = bool(red.attrs["equatorward"])
-    write_manifest(out, seed=sc.seed, config=resolved, command=command,
-                   extra={"preset": sc.preset, "summary": s})
+    write_manifest(
+        out,
+        seed=sc.seed,
+        config=resolved,
+        command=command,
+        extra={"preset": sc.preset, "summary": s},
+    )
     (out / "summary.json").write_text(json.dumps(s, indent=2, default=float))
     if figures:
         write_figures(table, sc, out, n_trajectories)
@@ -98,8 +103,9 @@ def write_figures(table: Any, sc: EnvironmentScenario, out: Path, n_trajectories
     dyn = sc.dynamics or default_dynamics(sc.preset)
     rng = np.random.default_rng(sc.seed)
     rows = np.sort(rng.choice(len(table), size=min(n_trajectories, len(table)), replace=False))
-    traj, valid = sample_trajectories(table, body, dyn, sc.sun, rows=rows, dt_s=120.0,
-                                      t_max_s=12 * 3600.0)
+    traj, valid = sample_trajectories(
+        table, body, dyn, sc.sun, rows=rows, dt_s=120.0, t_max_s=12 * 3600.0
+    )
     outcome = table["outcome"].to_numpy()[rows]
     fig = fig_trajectories(traj, valid, outcome, body, table)
     fig.savefig(out / "trajectories.png", dpi=110)

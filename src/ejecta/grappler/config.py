@@ -28,13 +28,13 @@ class ArmConfig(StrictModel):
     its own radial plane towards the approach axis.
     """
 
-    n_arms: int = Field(3, ge=2, le=8, description="number of arms")
+    n_arms: int = Field(6, ge=2, le=8, description="number of arms")
     n_links: int = Field(6, ge=2, le=12, description="links per arm")
     link_length: float = Field(0.025, gt=0.005, le=0.1, description="link length [m]")
     link_width: float = Field(0.006, gt=0.001, le=0.03, description="link (capsule) diameter [m]")
     link_mass: float = Field(0.005, gt=0.0, le=0.2, description="mass of one link [kg]")
     base_radius: float = Field(0.04, gt=0.0, le=0.2, description="radius of the arm-base ring [m]")
-    q_min: float = Field(-2.4, ge=-math.pi, le=0.0, description="lower joint limit [rad]")
+    q_min: float = Field(-1.2, ge=-math.pi, le=0.0, description="lower joint limit [rad]")
     q_max: float = Field(1.4, gt=0.0, le=math.pi, description="upper joint limit [rad]")
 
     @model_validator(mode="after")
@@ -116,7 +116,7 @@ class RockConfig(StrictModel):
     spin: float = Field(1.0, ge=0.0, le=20.0, description="spin rate relative to the bus [rad/s]")
     spin_tilt: float = Field(0.0, ge=0.0, le=math.pi / 2, description="spin-axis tilt [rad]")
     gap: float = Field(
-        0.005, ge=0.0, le=0.2, description="gap between rock and bus face at deployment [m]"
+        0.005, ge=0.0, le=0.2, description="gap between rock and stowed arms at deployment [m]"
     )
 
     @model_validator(mode="after")
@@ -136,7 +136,7 @@ class ControllerConfig(StrictModel):
     )
     control_dt: float = Field(0.002, gt=0.0, le=0.05, description="controller period [s]")
     close_angle: float = Field(
-        0.15, ge=0.0, le=1.0, description="max extra closing rotation per joint [rad]"
+        0.15, ge=0.0, le=3.0, description="max extra closing rotation per joint [rad]"
     )
     close_time: float = Field(0.6, ge=0.0, le=10.0, description="closing phase length [s]")
     hold_time: float = Field(1.0, ge=0.0, le=20.0, description="hold (damping) phase [s]")
@@ -185,7 +185,7 @@ class EnvelopeConfig(StrictModel):
     spins: list[float] = Field(default_factory=lambda: [0.5, 2.0, 5.0])
     diameters: list[float] = Field(default_factory=lambda: [0.05])
     tilts: list[float] = Field(default_factory=lambda: [0.0])
-    n_arms: list[int] = Field(default_factory=lambda: [3])
+    n_arms: list[int] = Field(default_factory=lambda: [6])
     n_links: list[int] = Field(default_factory=lambda: [6])
     speeds: list[float] = Field(default_factory=lambda: [1.5])
     strategies: list[Literal["ripple", "sequential", "naive"]] = Field(

@@ -40,8 +40,15 @@ from enum import IntEnum
 import mujoco
 import numpy as np
 
-from ejecta.grappler.drive import DRIVE, HOLD, force_limits, servo_command, step_drives
-from ejecta.grappler.model import GrapplerModel
+from ejecta.grappler.drive import (
+    DRIVE,
+    FOLLOW,
+    HOLD,
+    apply_drives,
+    measured_torques,
+    step_drives,
+)
+from ejecta.grappler.model import GrapplerModel, drive_gains, stowed_height
 
 
 class State(IntEnum):
@@ -103,7 +110,9 @@ def _deploy_linkwise(ctl: CaptureController, ripple: bool) -> bool:
         if k >= nl:
             continue
         if mode[a, k] == DRIVE and touch[a, k:].any():
-            mode[a, k] = HOLD  # stop on contact: the worm holds its set-point from now on
+            mode[a, k] = HOLD  # stop on contact: the motor stops, the worm locks
+            sp[a, k] = ctl.q.reshape(na, nl)[a, k]
+            ctl.contact_stop.reshape(na, nl)[a, k] = True
         if mode[a, k] == HOLD:
             k += 1
             ds.active[a] = k
@@ -116,9 +125,13 @@ def _deploy_linkwise(ctl: CaptureController, ripple: bool) -> bool:
                 ds.ripple_base[a] = sp[a, k + 1]
                 ds.ripple_on[a] = ripple
         if ripple and ds.ripple_on[a] and k + 1 < nl:
-            if abs(ctl.tau.reshape(na, nl)[a, k + 1]) > ctl.cfg.drive.stall_torque:
-                ds.ripple_on[a] = False  # the remainder is blocked: stop counter-rotating
+            if mode[a, k] != DRIVE or (mode[a, k + 1] == HOLD and sp[a, k] != ds.start[a]):
+                # The active joint stopped, or the remainder stalled (the drive locked it).
+                ds.ripple_on[a] = False
+                mode[a, k + 1] = HOLD
+                sp[a, k + 1] = ctl.q.reshape(na, nl)[a, k + 1]
             else:
+                mode[a, k + 1] = FOLLOW
                 want = ds.ripple_base[a] - (sp[a, k] - ds.start[a])
                 sp[a, k + 1] = max(want, q_min)
     return bool((ds.active >= nl).all())
@@ -129,6 +142,8 @@ def _deploy_naive(ctl: CaptureController) -> bool:
     touch = ctl.touch > ctl.cfg.controller.contact_threshold
     stop = touch & (ctl.mode == DRIVE)
     ctl.mode[stop] = HOLD
+    ctl.setpoint[stop] = ctl.q[stop]
+    ctl.contact_stop[stop] = True
     return bool((ctl.mode == HOLD).all())
 
 
@@ -151,9 +166,18 @@ class CaptureController:
         Its data at the start (from :func:`ejecta.grappler.model.initial_data`).
     record_every : int
         Keep a full ``qpos`` snapshot every this many control steps (for images/animation).
+    sequence : bool
+        Run the capture state machine; False leaves the drives to the caller (``mode``,
+        ``target``), for drive tests and hand-driven studies.
     """
 
-    def __init__(self, gm: GrapplerModel, d: mujoco.MjData, record_every: int = 10) -> None:
+    def __init__(
+        self,
+        gm: GrapplerModel,
+        d: mujoco.MjData,
+        record_every: int = 10,
+        sequence: bool = True,
+    ) -> None:
         self.gm = gm
         self.cfg = gm.scenario
         self.m = gm.model
@@ -163,6 +187,11 @@ class CaptureController:
         self.qadr = gm.joint_qpos.ravel()
         self.dadr = gm.joint_dof.ravel()
         self.act_ids = gm.drive_act.ravel()
+        self.lock_ids = gm.drive_lock.ravel()
+        self.eq_to_flat = -np.ones(self.m.neq, dtype=np.int64)
+        self.eq_to_flat[self.lock_ids] = np.arange(n)
+        self._lock_buf = np.zeros(n)
+        self.kp, self.kv = drive_gains(self.cfg)
         self.touch_adr = gm.touch_adr.ravel()
         self.setpoint = d.qpos[self.qadr].copy()
         self.mode = np.full(n, HOLD, dtype=np.int64)
@@ -171,6 +200,7 @@ class CaptureController:
         self.qd = np.zeros(n)
         self.vel = np.zeros(n)
         self.stall_count = np.zeros(n, dtype=np.int64)
+        self.contact_stop = np.zeros(n, dtype=bool)
         self.tau = np.zeros(n)
         self.touch = np.zeros(n)
         self.stall_limit = np.full(n, self.cfg.drive.stall_torque)
@@ -182,6 +212,7 @@ class CaptureController:
             ripple_on=np.zeros(na, dtype=bool),
         )
         self.state = State.APPROACH
+        self.sequence = sequence
         self.t_state = 0.0
         self.t_deploy = math.nan
         self.t_hold = math.nan
@@ -199,19 +230,24 @@ class CaptureController:
             + self.cfg.arms.n_links * self.cfg.arms.link_length
             + gm.rock.max_radius
         )
-        self._prev_setpoint = self.setpoint.copy()
-        self.sdot = np.zeros(n)
         self._write_commands()
 
     # ---------------------------------------------------------------- measurements
     def _write_commands(self) -> None:
-        """Servo velocity commands and force limits for the coming period."""
+        """Locks, servo set-points and force limits for the coming period."""
         dr = self.cfg.drive
-        d, m = self.d, self.m
-        d.ctrl[self.act_ids] = servo_command(self.setpoint, self.q, self.sdot, self.dt)
-        lim = force_limits(self.mode, self.stall_limit, dr.holding_torque)
-        m.actuator_forcerange[self.act_ids, 0] = -lim
-        m.actuator_forcerange[self.act_ids, 1] = lim
+        apply_drives(
+            self.m,
+            self.d,
+            self.act_ids,
+            self.lock_ids,
+            self.setpoint,
+            self.mode,
+            self.stall_limit,
+            dr.holding_torque,
+            self.kp,
+            self.kv,
+        )
 
     def relative_state(self) -> tuple[np.ndarray, float, float]:
         """Rock centre in the bus frame [m], relative rate [rad/s], relative speed [m/s]."""
@@ -263,7 +299,7 @@ class CaptureController:
 
     def _approach(self) -> None:
         r_rel, _, _ = self.relative_state()
-        gap = r_rel[2] - self.gm.rock.z_extent
+        gap = r_rel[2] - self.gm.rock.z_extent - stowed_height(self.cfg)
         if gap <= self.cfg.rock.gap + 1e-9 or gap <= 0.0:
             self.t_deploy = self.d.time
             self._enter(State.DEPLOY)
@@ -286,12 +322,15 @@ class CaptureController:
     def _start_close(self) -> None:
         self._enter(State.CLOSE)
         c = self.cfg.controller
-        self.mode[:] = DRIVE
-        self.target[:] = np.minimum(self.setpoint + c.close_angle, self.cfg.arms.q_max)
+        # Close only the joints that stopped on contact: they press their links onto what they
+        # touched, at the low grip torque. The others stay locked (driving them would only push
+        # arms against each other).
+        sel = self.contact_stop
+        self.mode[sel] = DRIVE
+        self.target[sel] = np.minimum(self.setpoint[sel] + c.close_angle, self.cfg.arms.q_max)
         self.stall_limit[:] = self.cfg.drive.grip_torque
 
-    def step(self) -> None:
-        """One control period: decide, move the drives, integrate, log."""
+    def _sequence_step(self) -> None:
         c = self.cfg.controller
         d = self.d
         if self.state == State.APPROACH:
@@ -310,10 +349,17 @@ class CaptureController:
                 self._enter(State.HOLD)
         elif self.state == State.HOLD and d.time - self.t_state >= c.hold_time:
             self._enter(State.CHECK)
+
+    def step(self) -> None:
+        """One control period: decide, move the drives, integrate, log."""
+        d = self.d
+        if self.sequence:
+            self._sequence_step()
         dr = self.cfg.drive
         step_drives(
             self.setpoint,
             self.q,
+            self.qd,
             self.tau,
             self.mode,
             self.target,
@@ -322,17 +368,14 @@ class CaptureController:
             dr.speed,
             dr.accel,
             self.stall_limit,
+            dr.holding_torque,
             self.dt,
         )
-        # Feed-forward of every deliberate set-point motion (drive steps and the ripple's
-        # counter-rotation); clipped so that a stall snap is left to the position loop.
-        self.sdot = np.clip((self.setpoint - self._prev_setpoint) / self.dt, -dr.speed, dr.speed)
         self._write_commands()
         mujoco.mj_step(self.m, d, self.n_sub)
         self.q[:] = d.qpos[self.qadr]
         self.qd[:] = d.qvel[self.dadr]
-        self.tau[:] = d.actuator_force[self.act_ids]
-        self._prev_setpoint[:] = self.setpoint
+        measured_torques(d, self.act_ids, self.eq_to_flat, self.mode, self._lock_buf, self.tau)
         self.touch[:] = d.sensordata[self.touch_adr]
         p = self.tau * self.qd
         self.work_pos += float(np.sum(np.maximum(p, 0.0))) * self.dt

@@ -5,44 +5,76 @@ friction of a worm of small lead angle exceeds the torque an external load produ
 worm, so a stopped joint keeps its angle however it is loaded, up to the self-locking limit.
 When driving, the motor delivers at most its stall torque; against a larger load it stops.
 
-Model (kinematic velocity control with a torque limit):
+Model - two MuJoCo elements per joint, switched by the controller every control period:
 
-* each joint has a MuJoCo velocity servo ``tau = kv (w_cmd - qdot)``, integrated implicitly
-  (``implicitfast``), whose force limit the controller sets every period to the **stall torque**
-  while the joint drives and to the **holding torque** (self-locking limit, >= stall) while it
-  holds;
-* the controller closes a position loop on a set-point ``s``: ``w_cmd = sdot + K (s - q)``,
-  ``K = 0.5 / control_dt``. While holding, ``sdot = 0`` and the joint is pinned to ``s``: under a
-  steady load ``tau`` below the holding torque the angle error is ``tau / (kv K)`` (~1e-4 rad at
-  the stall torque with the default gains) and does not grow - non-back-drivable, not a soft
-  spring. Above the holding torque the servo saturates and the joint slips (the worm gives);
-* while driving, ``s`` advances at the drive speed (spin-up at ``accel``, braking before a known
-  target); if the servo sits at its stall limit for :data:`STALL_STEPS` consecutive periods the
-  drive has stalled: the set-point is snapped to the measured angle and the joint holds.
+* **motor off (HOLD)**: a hard joint-equality lock at the angle where the joint stopped
+  (time constant two steps, impedance 0.999). It is solved with the other constraints, so a held
+  joint keeps its angle under any load - below the stall torque and beyond it - which is what
+  non-back-drivable means. Its constraint force is the torque the worm carries. If that exceeds
+  the ``holding_torque`` (self-locking limit) the joint **slips** (SLIP: the lock is released and
+  a servo holding the current angle with at most the holding torque lets it give way), and
+  relocks once the load drops.
+* **motor on (DRIVE / FOLLOW)**: the lock is released and a position servo with force limit
+  equal to the **stall torque** moves the joint towards a set-point that advances at the drive
+  speed (spin-up and braking at ``accel``). If the servo sits at its limit for
+  :data:`STALL_STEPS` consecutive periods while (nearly) not turning, the drive has
+  **stalled**: the joint locks where it is.
+  FOLLOW is a joint whose set-point is moved by the controller (the ripple counter-rotation).
 
-A hard joint-equality constraint was tried first; its force is unbounded, so a kinematic joint
-pushing into a contact produced tens of N m within a step. A torque-limited servo bounds the
-force exactly as a real drive does.
+A single always-on equality constraint was tried first: its force is unbounded, so a kinematic
+joint driving into a contact produced tens of N m within a step. A stiff torque-limited servo
+alone chattered on the light chain and cannot hold a joint rigidly. Lock + limited servo gives a
+bounded driving torque and a rigid hold, as the real mechanism does.
 
 All functions act on flat arrays (one entry per joint) so the controller vectorises.
 """
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 
 #: Drive modes.
 HOLD = 0
 DRIVE = 1
+FOLLOW = 2
+SLIP = 3
 
 #: Control periods the servo must sit at its stall limit before a driving joint counts as
 #: stalled (a one-period torque spike when a neighbouring joint stops is not a stall).
 STALL_STEPS = 3
 
+_EQ = int(mujoco.mjtConstraint.mjCNSTR_EQUALITY)
+
+
+def lock_torques(d: mujoco.MjData, eq_to_flat: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """Torques carried by the active joint locks [N m] (zero for unlocked joints), in place.
+
+    Parameters
+    ----------
+    d : MjData
+        After ``mj_step``.
+    eq_to_flat : (neq,) int array
+        Maps an equality id to a flat joint index.
+    out : (n,) array
+        Overwritten.
+    """
+    out[:] = 0.0
+    nefc = d.nefc
+    if nefc == 0:
+        return out
+    mask = d.efc_type[:nefc] == _EQ
+    if mask.any():
+        flat = eq_to_flat[d.efc_id[:nefc][mask]]
+        ok = flat >= 0
+        out[flat[ok]] = d.efc_force[:nefc][mask][ok]
+    return out
+
 
 def step_drives(
     setpoint: np.ndarray,
     q: np.ndarray,
+    qdot: np.ndarray,
     tau: np.ndarray,
     mode: np.ndarray,
     target: np.ndarray,
@@ -51,75 +83,103 @@ def step_drives(
     speed: float,
     accel: float,
     stall_torque: float | np.ndarray,
+    holding_torque: float,
     dt: float,
-) -> np.ndarray:
-    """Advance the worm-drive set-points by one control period (in place).
+) -> None:
+    """Advance the worm drives' modes and set-points by one control period (in place).
 
     Parameters
     ----------
-    setpoint, q, tau : (n,) arrays
-        Set-points [rad], measured angles [rad], drive torques of the last step [N m].
+    setpoint, q, qdot, tau : (n,) arrays
+        Set-points (lock angle when held) [rad], measured angles [rad] and rates [rad/s],
+        drive torques [N m].
     mode : (n,) int array
-        ``DRIVE`` or ``HOLD``; driving joints that reach their target or stall become ``HOLD``.
+        HOLD, DRIVE, FOLLOW or SLIP.
     target : (n,) array
-        Angle each driving joint moves towards [rad].
+        Angle each DRIVE joint moves towards [rad].
     vel : (n,) array
-        Current set-point speed of each joint [rad/s] (in place): it ramps up at ``accel`` as
-        the motor spins up, brakes at ``accel`` before the target, and drops to zero when the
-        joint stops (a self-locking worm stops as soon as its motor does).
+        Current set-point speed of each DRIVE joint [rad/s].
     stall_count : (n,) int array
-        Consecutive periods each joint has spent at its stall limit (in place).
-    speed : float
-        Drive speed [rad/s].
-    accel : float
-        Spin-up rate of the drive [rad/s^2].
+        Consecutive periods each motor-on joint has spent at its stall limit.
+    speed, accel : float
+        Drive speed [rad/s] and spin-up/braking rate [rad/s^2].
     stall_torque : float or (n,) array
-        Torque at which a driving joint stalls [N m] (per joint: the closing phase uses the
-        lower grip torque).
+        Servo force limit of motor-on joints [N m] (the closing phase passes the grip torque).
+    holding_torque : float
+        Self-locking limit [N m].
     dt : float
         Control period [s].
-
-    Returns
-    -------
-    sdot : (n,) array
-        Set-point rate this period [rad/s] (the servo's feed-forward).
     """
-    driving = mode == DRIVE
-    at_limit = np.abs(tau) >= 0.98 * stall_torque
-    stall_count[:] = np.where(driving & at_limit, stall_count + 1, 0)
-    stalled = driving & (stall_count >= STALL_STEPS)
+    motor_on = (mode == DRIVE) | (mode == FOLLOW)
+    # Stalled: at the torque limit and not advancing in the commanded direction (turning
+    # backwards included: a worm is not back-driven while its motor runs either). A drive at its
+    # limit that still advances is accelerating its chain, not stalled.
+    direction = np.where(mode == DRIVE, np.sign(target - setpoint), np.sign(setpoint - q))
+    at_limit = (np.abs(tau) >= 0.98 * stall_torque) & (qdot * direction < 0.2 * speed)
+    at_limit |= motor_on & (qdot * direction < -0.2 * speed)
+    stall_count[:] = np.where(motor_on & at_limit, stall_count + 1, 0)
+    stalled = motor_on & (stall_count >= STALL_STEPS)
     if stalled.any():
         setpoint[stalled] = q[stalled]
         mode[stalled] = HOLD
-        driving &= ~stalled
-    sdot = np.zeros_like(setpoint)
+    slip = (mode == HOLD) & (np.abs(tau) > holding_torque)
+    mode[slip] = SLIP
+    relock = (mode == SLIP) & ~slip & (np.abs(tau) < 0.9 * holding_torque)
+    if relock.any():
+        setpoint[relock] = q[relock]
+        mode[relock] = HOLD
+    slipping = mode == SLIP
+    setpoint[slipping] = q[slipping]
+    driving = mode == DRIVE
     if driving.any():
         delta = target[driving] - setpoint[driving]
         v = np.minimum(vel[driving] + accel * dt, speed)
         v = np.minimum(v, np.sqrt(2.0 * accel * np.abs(delta)) + accel * dt)
         vel[driving] = v
-        step = np.clip(delta, -v * dt, v * dt)
-        setpoint[driving] += step
-        sdot[driving] = step / dt
+        setpoint[driving] += np.clip(delta, -v * dt, v * dt)
         arrived = np.abs(delta) <= v * dt
-        mode[np.flatnonzero(driving)[arrived]] = HOLD
-    vel[mode == HOLD] = 0.0
-    return sdot
+        idx = np.flatnonzero(driving)[arrived]
+        mode[idx] = HOLD
+        setpoint[idx] = q[idx]  # lock where the joint is, not where the servo aimed
+    vel[mode != DRIVE] = 0.0
 
 
-def servo_command(
-    setpoint: np.ndarray, q: np.ndarray, sdot: np.ndarray, dt: float
+def apply_drives(
+    m: mujoco.MjModel,
+    d: mujoco.MjData,
+    act_ids: np.ndarray,
+    lock_ids: np.ndarray,
+    setpoint: np.ndarray,
+    mode: np.ndarray,
+    stall_torque: float | np.ndarray,
+    holding_torque: float,
+    kp: float,
+    kv: float,
+) -> None:
+    """Write locks, servo set-points and servo force limits for the coming period."""
+    locked = mode == HOLD
+    d.eq_active[lock_ids] = locked
+    m.eq_data[lock_ids, 0] = setpoint
+    d.ctrl[act_ids] = setpoint
+    lim = np.where(mode == SLIP, holding_torque, stall_torque) * np.ones_like(setpoint)
+    m.actuator_forcerange[act_ids, 0] = -lim
+    m.actuator_forcerange[act_ids, 1] = lim
+    # A locked joint's motor is off: no servo torque on top of the lock.
+    on = ~locked
+    m.actuator_gainprm[act_ids, 0] = on * kp
+    m.actuator_biasprm[act_ids, 1] = on * -kp
+    m.actuator_biasprm[act_ids, 2] = on * -kv
+
+
+def measured_torques(
+    d: mujoco.MjData,
+    act_ids: np.ndarray,
+    eq_to_flat: np.ndarray,
+    mode: np.ndarray,
+    lock_buf: np.ndarray,
+    out: np.ndarray,
 ) -> np.ndarray:
-    """Velocity command of the servos: feed-forward plus position loop [rad/s].
-
-    The loop gain ``0.5 / dt`` removes half the position error per control period: fast, and
-    well inside the stability limit (1 / dt) of a sampled integrator loop.
-    """
-    return sdot + (0.5 / dt) * (setpoint - q)
-
-
-def force_limits(
-    mode: np.ndarray, stall_torque: float | np.ndarray, holding_torque: float
-) -> np.ndarray:
-    """Servo force limit per joint [N m]: stall torque while driving, holding torque otherwise."""
-    return np.where(mode == DRIVE, stall_torque, holding_torque)
+    """Drive torque per joint [N m]: lock force when held, servo force otherwise (in place)."""
+    lock_torques(d, eq_to_flat, lock_buf)
+    out[:] = np.where(mode == HOLD, lock_buf, d.actuator_force[act_ids])
+    return out

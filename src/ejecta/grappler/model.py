@@ -114,6 +114,11 @@ def _fmt(values: np.ndarray | list[float] | tuple[float, ...]) -> str:
     return " ".join(f"{float(v):.9g}" for v in np.ravel(values))
 
 
+def stowed_height(scenario: GrappleScenario) -> float:
+    """Height of the top of the stowed arms above the bus face [m]; the rock's gap is above it."""
+    return scenario.arms.link_width + 0.001
+
+
 def rock_geometry(scenario: GrappleScenario) -> RockGeometry:
     """Shape, size and initial attitude of the rock, reproducible from ``scenario.seed``.
 
@@ -182,6 +187,7 @@ def _arm_xml(scenario: GrappleScenario, i_arm: int) -> str:
     base = (arms.base_radius * math.cos(alpha), arms.base_radius * math.sin(alpha), z0)
     quat = (math.cos(alpha / 2), 0.0, 0.0, math.sin(alpha / 2))
     length = arms.link_length
+    lo, hi = arms.q_min - HARD_STOP_MARGIN, arms.q_max + HARD_STOP_MARGIN
     lines: list[str] = []
     indent = "      "
     for k in range(arms.n_links):
@@ -192,7 +198,7 @@ def _arm_xml(scenario: GrappleScenario, i_arm: int) -> str:
         inner = indent * (k + 2)
         lines.append(
             f'{inner}<joint name="j_{name}" type="hinge" axis="0 -1 0" limited="true" '
-            f'range="{arms.q_min - HARD_STOP_MARGIN:.9g} {arms.q_max + HARD_STOP_MARGIN:.9g}" armature="{DRIVE_ARMATURE:.9g}" '
+            f'range="{lo:.9g} {hi:.9g}" armature="{DRIVE_ARMATURE:.9g}" '
             f'damping="0"/>'
         )
         lines.append(
@@ -244,7 +250,7 @@ def build_mjcf(scenario: GrappleScenario, rock: RockGeometry | None = None) -> s
 
     rc = sc.rock
     n_hat = np.array([math.cos(rc.offset_azimuth), math.sin(rc.offset_azimuth), 0.0])
-    rock_pos = rc.offset * n_hat + np.array([0.0, 0.0, rock.z_extent + rc.gap])
+    rock_pos = rc.offset * n_hat + np.array([0.0, 0.0, rock.z_extent + rc.gap + stowed_height(sc)])
     rock_density = rc.density
     if rock.shape == "sphere":
         rock_geom = f'type="sphere" size="{rock.semi_axes[0]:.9g}"'

@@ -10,11 +10,13 @@ plus harmonics, for Monte Carlo).
 """
 
 from ejecta.gravity.base import GRAVITY_MODELS, GravityModel, register_gravity_model
+from ejecta.gravity.fast import FastGravity
 from ejecta.gravity.harmonics import HarmonicsGravity
 from ejecta.gravity.point_mass import PointMassGravity
 from ejecta.gravity.polyhedron import PolyhedronGravity
 
 __all__ = [
+    "FastGravity",
     "GRAVITY_MODELS",
     "GravityModel",
     "HarmonicsGravity",

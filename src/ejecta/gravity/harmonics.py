@@ -80,8 +80,9 @@ class HarmonicsGravity(GravityModel):
         if np.any(r < self.brillouin_radius):
             k = int(np.argmin(r))
             raise ValueError(
-                f"harmonics diverge inside the Brillouin sphere (r < {self.brillouin_radius:.1f} m); "
-                f"point {k} has r = {r[k]:.1f} m: use the 'polyhedron' or 'fast' model there"
+                "harmonics diverge inside the Brillouin sphere "
+                f"(r < {self.brillouin_radius:.1f} m); point {k} has r = {r[k]:.1f} m: "
+                "use the 'polyhedron' or 'fast' model there"
             )
         return p
 

@@ -158,6 +158,8 @@ def run_attempt(
     # --- 2. schedule ----------------------------------------------------------------------
     fleet = fleet if fleet is not None else ph.make_fleet(scen.fleet)
     policy = scen.days.policy
+    if policy == "min_size" and ev["diameter_m"] < scen.days.min_diameter_m:
+        return finish("no feasible intercept", "policy: below min_diameter_m")
     asg = ph.schedule(prov, fleet, det.t_detect, truth, scen.mothership, guid, policy)
     t_w = tick("schedule", t_w)
     if asg.daughter < 0:

@@ -35,11 +35,12 @@ class EnvironmentConfig(StrictModel):
 class MothershipConfig(StrictModel):
     """Parking orbit and camera of the mothership (detection)."""
 
-    orbit: Literal["terminator", "equatorial", "polar"] = "terminator"
+    orbit: Literal["terminator", "equatorial"] = "terminator"
     orbit_radius_m: float = Field(1500.0, gt=300.0, le=50_000.0)
     camera_cadence_s: float = Field(60.0, gt=0, le=3600.0)
-    #: Particle diameter seen at the limiting magnitude at 1 km [m] (fallback detection model).
-    detect_diameter_at_1km_m: float = Field(0.005, gt=0, le=1.0)
+    #: Smallest diameter detected at 1 km and zero phase [m] (the environment's calibrated 3.5 mm).
+    detect_diameter_at_1km_m: float = Field(0.0035, gt=0, le=1.0)
+    min_track_frames: int = Field(3, ge=1, le=100, description="frames to confirm a detection")
     detect_window_s: float = Field(1800.0, gt=0, description="give up after this long [s]")
 
 
@@ -57,11 +58,14 @@ class FleetConfig(StrictModel):
 class TrackingConfig(StrictModel):
     """Line-of-sight tracking by the assigned daughter until the filter converges."""
 
-    filter: str = "ekf"
+    filter: str = "iekf12"
     cadence_s: float = Field(60.0, gt=0, le=3600.0)
     sigma_los_rad: float = Field(1e-4, gt=0, le=0.1)
-    converge_pos_m: float = Field(5.0, gt=0, description="1-sigma position threshold [m]")
-    converge_vel_m_s: float = Field(0.005, gt=0, description="1-sigma velocity threshold [m/s]")
+    converge_pos_m: float = Field(5.0, gt=0, description="1-sigma RSS position threshold [m]")
+    init_sigma_pos_m: float = Field(20.0, gt=0, description="particle prior from detection [m]")
+    init_sigma_vel_m_s: float = Field(0.02, gt=0, description="particle prior [m/s]")
+    craft_sigma_pos_m: float = Field(1.0, gt=0, description="daughter's own prior [m]")
+    craft_sigma_vel_m_s: float = Field(0.001, gt=0, description="daughter's own prior [m/s]")
     max_time_s: float = Field(3600.0, gt=0, description="declare 'filter not converged' after [s]")
 
 
@@ -127,7 +131,8 @@ class DaysVariant(StrictModel):
     fleet_size: int | None = Field(None, ge=1, le=1000)
     deployment: Literal["docked", "low_orbit"] | None = None
     orbit_radius_m: float | None = Field(None, gt=300.0, le=50_000.0)
-    policy: Literal["nearest", "first_free", "largest_first"] | None = None
+    policy: Literal["nearest", "first_free", "min_size"] | None = None
+    min_diameter_m: float | None = Field(None, ge=0.0)
 
 
 class DaysConfig(StrictModel):
@@ -135,7 +140,12 @@ class DaysConfig(StrictModel):
 
     days: float = Field(7.0, gt=0, le=3650.0)
     replicates: int = Field(2, ge=1, le=10_000)
-    policy: Literal["nearest", "first_free", "largest_first"] = "nearest"
+    policy: Literal["nearest", "first_free", "min_size"] = Field(
+        "nearest",
+        description="nearest: least-dv free daughter; first_free: lowest-index free daughter "
+        "that can reach; min_size: nearest, but only particles >= min_diameter_m",
+    )
+    min_diameter_m: float = Field(0.02, ge=0.0, description="min_size policy threshold [m]")
     variants: list[DaysVariant] = Field(default_factory=list)
 
 

@@ -67,13 +67,9 @@ def circular_orbit_state(
 
 
 def mothership_normal(cfg: MothershipConfig) -> np.ndarray:
-    """Orbit normal of the parking orbit: terminator (normal along the Sun line), equatorial
-    (along the pole) or polar noon-midnight (along y_N)."""
-    return {
-        "terminator": SUN_N,
-        "equatorial": np.array([0.0, 0.0, 1.0]),
-        "polar": np.array([0.0, 1.0, 0.0]),
-    }[cfg.orbit]
+    """Orbit normal of the parking orbit: terminator (normal along the Sun line) or equatorial
+    (along the pole)."""
+    return {"terminator": SUN_N, "equatorial": np.array([0.0, 0.0, 1.0])}[cfg.orbit]
 
 
 def mothership_state(mu: float, cfg: MothershipConfig, t: float | np.ndarray) -> np.ndarray:
@@ -150,9 +146,12 @@ def visible(
 def detect(
     prov: Providers, traj: Trajectory, diameter: float, cfg: MothershipConfig
 ) -> Detection:
-    """Phase 1: the mothership's camera images every ``camera_cadence_s`` from launch; the first
-    frame in which the particle is :func:`visible` is the detection (fallback observation model
-    unless the environment room's ``observe`` is available, see ``prov.sources``)."""
+    """Phase 1: the mothership's camera images every ``camera_cadence_s`` from launch.
+
+    With the environment room's ``observe`` (nadir camera, field of view, brightness limit with
+    the Lambert-sphere phase function, eclipse, occultation) the detection is confirmed at the
+    frame where the particle has been seen ``min_track_frames`` times; otherwise the fallback
+    :func:`visible` rule applies at the first frame (see ``prov.sources``)."""
     t0 = traj.times[0]
     t_stop = min(traj.t_end, t0 + cfg.detect_window_s)
     times = np.arange(t0 + cfg.camera_cadence_s, t_stop + 1e-9, cfg.camera_cadence_s)
@@ -160,7 +159,15 @@ def detect(
         return Detection(False)
     r_p = traj.state_at(times)[:, :3]
     r_m = mothership_state(prov.mu, cfg, times)[:, :3]
-    vis = visible(r_m, r_p, diameter, prov.radius_ref, cfg.detect_diameter_at_1km_m)
+    if prov._observe is not None:
+        res = prov._observe(r_p[None], times, np.ones((1, times.size), dtype=bool),
+                            np.array([diameter]), prov.body, prov._obs_config, prov._sun_config)
+        hits = np.asarray(res["detected"][0], dtype=bool)
+        # confirmed once the camera has seen it in min_track_frames frames
+        count = np.cumsum(hits)
+        vis = count >= cfg.min_track_frames
+    else:
+        vis = visible(r_m, r_p, diameter, prov.radius_ref, cfg.detect_diameter_at_1km_m)
     if not vis.any():
         return Detection(False)
     k = int(np.argmax(vis))
@@ -215,11 +222,13 @@ def best_transfer(
     target: Trajectory,
     guid: GuidanceConfig,
     t_latest: float,
+    max_checks: int = 6,
 ) -> dict:
     """Cheapest zero-rev Lambert arc from ``craft`` (6,) at ``t_dep`` to ``target`` on a grid of
     arrival times up to ``t_latest``; returns a dict with ``status`` ('ok', 'late', 'infeasible',
-    'dv') and the arc. Constraints: Lambert status, arc minimum radius above
-    ``radius_ref + min_altitude_m``, total (departure + velocity match) within the budget."""
+    'dv') and the arc. Constraints: Lambert status; the arc (sampled, two-body) stays
+    ``min_altitude_m`` above the local surface of the shape (checked for the ``max_checks``
+    cheapest arcs); total (departure + velocity match) within the budget."""
     t_hi = min(t_dep + guid.tof_max_s, t_latest)
     if t_hi <= t_dep + guid.tof_min_s:
         return {"status": "late"}
@@ -229,15 +238,23 @@ def best_transfer(
     v1, v2, status = lambert_both(prov, craft, r1, tgt, t_arr - t_dep)
     dv_dep = np.linalg.norm(v1 - craft[3:], axis=1)
     dv_arr = np.linalg.norm(tgt[:, 3:] - v2, axis=1)
-    rmin = prov.arc_min_radius(r1, v1, tgt[:, :3], t_arr - t_dep)
-    floor = prov.radius_ref + guid.min_altitude_m
-    alt_ok = (rmin >= floor) & (np.linalg.norm(tgt[:, :3], axis=1) >= floor)
-    ok = (status == 0) & alt_ok & np.isfinite(dv_dep) & np.isfinite(dv_arr)
-    if not ok.any():
-        return {"status": "infeasible"}
+    tof = t_arr - t_dep
+    rmin = prov.arc_min_radius(r1, v1, tgt[:, :3], tof)
+    # cheap pre-filter (arcs through the inner half of the body), then the exact clearance test
+    # above the local surface for the cheapest candidates
+    ok = (status == 0) & (rmin >= 0.5 * prov.radius_ref) & np.isfinite(dv_dep) & np.isfinite(dv_arr)
     cost = np.where(ok, dv_dep + dv_arr, np.inf)
-    k = int(np.argmin(cost))
-    out = {
+    chosen = -1
+    for k in np.argsort(cost)[:max_checks]:
+        if not np.isfinite(cost[k]):
+            break
+        if prov.arc_clearance(craft[:3], v1[k], t_dep, float(tof[k])) >= guid.min_altitude_m:
+            chosen = int(k)
+            break
+    if chosen < 0:
+        return {"status": "infeasible"}
+    k = chosen
+    return {
         "status": "ok" if cost[k] <= guid.dv_budget_m_s else "dv",
         "t_arr": float(t_arr[k]),
         "v1": v1[k].copy(),
@@ -247,7 +264,6 @@ def best_transfer(
         "cost": float(cost[k]),
         "r_min": float(rmin[k]),
     }
-    return out
 
 
 def schedule(
@@ -278,7 +294,7 @@ def schedule(
         statuses.append(tr["status"])
         if tr["status"] != "ok":
             continue
-        if policy != "nearest":
+        if policy == "first_free":
             return Assignment(d.index, tr["cost"])
         if best is None or tr["cost"] < best[0]:
             best = (tr["cost"], d.index)
@@ -319,13 +335,40 @@ def track(
     cfg: TrackingConfig,
     rng: np.random.Generator,
 ) -> Tracking:
-    """Phase 3: the daughter's camera gives a line of sight every ``cadence_s``; the filter runs
-    until its 1-sigma position and velocity fall below the thresholds (convergence test)."""
+    """Phase 3: the daughter's camera gives a line of sight every ``cadence_s``; the nav room's
+    filter (``ejecta.nav.track``, the 12-state iterated EKF by default) runs until its particle
+    1-sigma RSS position stays below ``converge_pos_m`` (its convergence test).
+
+    The daughter is on its waiting orbit while it tracks. Estimates at later epochs (mid-course
+    re-plans) reuse this run's error history up to ``t_start + max_time_s``: the geometry after
+    departure is approximated by the waiting orbit's (a simplification; the filter is not re-run
+    along the transfer). Priors: the daughter knows itself to ``craft_sigma_*``, the particle to
+    ``init_sigma_*`` (from the mothership's detection)."""
     t_stop = min(truth.t_end, t_start + cfg.max_time_s)
     times = np.arange(t_start, t_stop + 1e-9, cfg.cadence_s)
-    if times.size < 2:
+    if times.size < 3:
         return Tracking(False)
-    return _track_fallback(prov, truth, observer, times, cfg, rng)
+    if prov._nav is None:
+        return _track_fallback(prov, truth, observer, times, cfg, rng)
+    xs = observer.state_at(times)
+    xp = truth.state_at(times)
+    sig = np.array([cfg.craft_sigma_pos_m] * 3 + [cfg.craft_sigma_vel_m_s] * 3
+                   + [cfg.init_sigma_pos_m] * 3 + [cfg.init_sigma_vel_m_s] * 3)
+    P0 = np.diag(sig**2)
+    x0 = np.concatenate((xs[0], xp[0])) + sig * rng.standard_normal(12)
+    res = prov._nav(
+        xs, xp, times, mu=prov.mu, noise_rad=cfg.sigma_los_rad, filter=cfg.filter,
+        seed=int(rng.integers(0, 2**62)), x0=x0, P0=P0,
+        occultation_radius_m=prov.radius_ref, converge_sigma_m=cfg.converge_pos_m,
+        landed=bool(truth.outcome == 1 and truth.t_end <= t_stop + 1e-9),
+    )
+    err = np.asarray(res.errors)[:, 6:12]
+    ok = np.isfinite(err).all(axis=1)
+    if not res.converged or res.convergence_time is None:
+        return Tracking(False, times=times[ok], err=err[ok])
+    tc = float(res.convergence_time)
+    return Tracking(True, tc, times[ok], err[ok], float(np.sqrt(np.trace(res.P_particle[:3, :3]))),
+                    float(np.sqrt(np.trace(res.P_particle[3:, 3:]))))
 
 
 def _track_fallback(
@@ -348,7 +391,7 @@ def _track_fallback(
     sig_range = sig_cross * np.maximum(1.0, 3600.0 / span)
     sig_pos = np.sqrt(2 * sig_cross**2 + sig_range**2)
     sig_vel = sig_pos * np.sqrt(12.0 / k) / span
-    ok = (k >= 3) & (sig_pos <= cfg.converge_pos_m) & (sig_vel <= cfg.converge_vel_m_s)
+    ok = (k >= 3) & (sig_pos <= cfg.converge_pos_m)
     z = rng.standard_normal((times.size, 6))
     err = np.concatenate((z[:, :3] * sig_pos[:, None], z[:, 3:] * sig_vel[:, None]), axis=1) / np.sqrt(3)
     if not ok.any():
@@ -373,6 +416,19 @@ class Intercept:
     path: list[Trajectory] = field(default_factory=list)
 
 
+def _predict(
+    prov: Providers, est: np.ndarray, t: float, span: float, dt: float
+) -> Trajectory | None:
+    """The particle's predicted path from an estimate; ``None`` when the estimate lies inside
+    the body (a particle skimming the surface, estimated to metres): nothing to aim at."""
+    try:
+        return prov.propagate(est[:3], est[3:], t, span, dt)
+    except ValueError as err:
+        if "inside the body" in str(err):
+            return None
+        raise
+
+
 def plan_intercept(
     prov: Providers,
     craft: np.ndarray,
@@ -392,7 +448,9 @@ def plan_intercept(
     gravity mismatch.
     """
     est0 = truth.state_at(t_dep) + trk.error_at(t_dep)
-    pred = prov.propagate(est0[:3], est0[3:], t_dep, max(truth.t_end - t_dep, 1.0) * 1.5, dt_sample)
+    pred = _predict(prov, est0, t_dep, max(truth.t_end - t_dep, 1.0) * 1.5, dt_sample)
+    if pred is None:
+        return Intercept("late", t_depart=t_dep)
     tr = best_transfer(prov, craft, t_dep, pred, guid, pred.t_end - guid.arrival_margin_s)
     if tr["status"] != "ok":
         return Intercept(tr["status"], t_depart=t_dep)
@@ -410,7 +468,9 @@ def plan_intercept(
         if t_arr - t <= 0.25 * guid.replan_interval_s:
             break
         est = truth.state_at(t) + trk.error_at(t)
-        pred = prov.propagate(est[:3], est[3:], t, t_arr - t + dt_sample, dt_sample)
+        pred = _predict(prov, est, t, t_arr - t + dt_sample, dt_sample)
+        if pred is None:
+            continue
         aim = pred.state_at(t_arr)[:3]
         v1n = correction(prov, r, v, aim, t_arr - t)
         if v1n is not None:
@@ -544,14 +604,23 @@ def return_and_dock(
     r1 = np.broadcast_to(craft[:3], (t_arr.size, 3))
     v1, v2, status = lambert_both(prov, craft, r1, ms, t_arr - t0)
     rmin = prov.arc_min_radius(r1, v1, ms[:, :3], t_arr - t0)
-    # the capture point may itself be below the floor (a descending particle): the arc must
-    # then not dip below where it starts
-    floor = min(prov.radius_ref + guid.min_altitude_m, float(np.linalg.norm(craft[:3])) - 1e-6)
-    ok = (status == 0) & (rmin >= floor)
-    if not ok.any():
+    ok = (status == 0) & (rmin >= 0.5 * prov.radius_ref)
+    cost = np.where(ok, np.linalg.norm(v1 - craft[3:], axis=1)
+                    + np.linalg.norm(ms[:, 3:] - v2, axis=1), np.inf)
+    # the capture point may itself be low (a descending particle): the arc must then not dip
+    # below where it starts
+    start_alt = float(np.linalg.norm(craft[:3]) - prov.surface_radius(craft[None, :3],
+                                                                       np.array([t0]))[0])
+    need = min(guid.min_altitude_m, start_alt - 0.5)
+    k = -1
+    for j in np.argsort(cost)[:6]:
+        if not np.isfinite(cost[j]):
+            break
+        if prov.arc_clearance(craft[:3], v1[j], t0, float(t_arr[j] - t0)) >= need:
+            k = int(j)
+            break
+    if k < 0:
         return Return("infeasible", t_depart=t0)
-    cost = np.where(ok, np.linalg.norm(v1 - craft[3:], axis=1) + np.linalg.norm(ms[:, 3:] - v2, axis=1), np.inf)
-    k = int(np.argmin(cost))
     if cost[k] > dv_left:
         return Return("dv", dv=float(cost[k]), t_depart=t0)
     out = Return("ok", t_depart=t0)

@@ -76,6 +76,10 @@ class Providers:
     _thrusters: Any = None
     _nav: Any = None
     _environment: Any = None
+    _observe: Any = None
+    _obs_config: Any = None
+    _sun_config: Any = None
+    _surface_grid: Any = None
 
     def __post_init__(self) -> None:
         self._resolve_body()
@@ -154,11 +158,55 @@ class Providers:
             self.sources["environment"] = (
                 f"fallback sampler (preset={self.scenario.environment.preset})"
             )
-        self.sources["observation"] = "fallback rule (limiting range ~ diameter, sunlit, unocculted)"
+        try:
+            from ejecta.environment import observation as env_obs
+            from ejecta.environment.config import (
+                CameraConfig,
+                ObservationConfig,
+                OrbitConfig,
+                SunConfig,
+            )
+
+            ms = self.scenario.mothership
+            # same orbit as ejecta.mission.phases.mothership_state: the environment's in-plane
+            # axes are (-y, -z) for a terminator orbit where ours are (y, z), hence phase 180 deg
+            self._obs_config = ObservationConfig(
+                orbit=OrbitConfig(
+                    radius_m=ms.orbit_radius_m,
+                    normal_from_sun_deg=0.0 if ms.orbit == "terminator" else 90.0,
+                    phase0_deg=180.0 if ms.orbit == "terminator" else 0.0,
+                ),
+                camera=CameraConfig(
+                    cadence_s=ms.camera_cadence_s,
+                    min_diameter_at_ref_m=ms.detect_diameter_at_1km_m,
+                    ref_range_m=1000.0,
+                    min_track_frames=ms.min_track_frames,
+                ),
+            )
+            self._sun_config = SunConfig()
+            self._observe = env_obs.observe
+            self.sources["observation"] = (
+                "ejecta.environment.observe (nadir camera, Lambert-sphere phase, eclipse, "
+                "occultation)"
+            )
+        except ImportError:
+            self._observe = None
+            self.sources["observation"] = (
+                "fallback rule (limiting range ~ diameter, sunlit, unocculted)"
+            )
 
     def _resolve_nav(self) -> None:
-        self._nav = None
-        self.sources["nav"] = "fallback rule (convergence after N LOS fixes)"
+        try:
+            from ejecta.nav import FILTERS, track
+
+            name = self.scenario.tracking.filter
+            if name not in FILTERS:
+                raise ValueError(f"tracking.filter must be one of {sorted(FILTERS)}, got {name!r}")
+            self._nav = track
+            self.sources["nav"] = f"ejecta.nav.track (filter={name})"
+        except ImportError:
+            self._nav = None
+            self.sources["nav"] = "fallback rule (batch LOS covariance)"
 
     def _resolve_thrusters(self) -> None:
         self._thrusters = None
@@ -171,6 +219,49 @@ class Providers:
         self.sources["capture"] = "envelope=fallback rule"
 
     # ---------------------------------------------------------------- services
+    def surface_radius(self, r_N: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """Radius of the surface [m] under inertial points ``r_N`` (N,3) at times ``t`` (N,).
+
+        A 2-degree latitude/longitude table of ``body.surface_point`` built once per process; the
+        largest of the 4 surrounding nodes is returned (conservative for clearance tests)."""
+        if not hasattr(self.body, "surface_point"):
+            return np.full(len(r_N), self.radius_ref)
+        if self._surface_grid is None:
+            lat = np.linspace(-90.0, 90.0, 91)
+            lon = np.linspace(-180.0, 180.0, 181)
+            la, lo = np.meshgrid(lat, lon, indexing="ij")
+            pts = self.body.surface_point(la.ravel(), lo.ravel())[0]
+            self._surface_grid = np.linalg.norm(pts, axis=1).reshape(la.shape)
+        theta = np.asarray(self.body.rotation_angle(np.asarray(t, dtype=float)))
+        c, s_ = np.cos(theta), np.sin(theta)
+        x = c * r_N[:, 0] + s_ * r_N[:, 1]
+        y = -s_ * r_N[:, 0] + c * r_N[:, 1]
+        lat = np.degrees(np.arctan2(r_N[:, 2], np.hypot(x, y)))
+        lon = np.degrees(np.arctan2(y, x))
+        i = np.clip(((lat + 90.0) / 2.0).astype(int), 0, 89)
+        j = np.clip(((lon + 180.0) / 2.0).astype(int), 0, 179)
+        g = self._surface_grid
+        return np.maximum.reduce([g[i, j], g[i + 1, j], g[i, j + 1], g[i + 1, j + 1]])
+
+    def arc_clearance(
+        self, r1: np.ndarray, v1: np.ndarray, t0: float, tof: float, n: int = 16
+    ) -> float:
+        """Smallest altitude above the local surface [m] along the two-body arc leaving ``r1``
+        with ``v1`` at ``t0`` for ``tof`` seconds (n + 1 samples, ends included)."""
+        from ejecta.core.kepler import propagate_kepler_into
+
+        ts = np.linspace(0.0, tof, n + 1)
+        pts = np.empty((n + 1, 3))
+        ro, vo = np.empty(3), np.empty(3)
+        r1 = np.ascontiguousarray(r1, dtype=float)
+        v1 = np.ascontiguousarray(v1, dtype=float)
+        pts[0] = r1
+        for k in range(1, n + 1):
+            propagate_kepler_into(self.mu, r1, v1, float(ts[k]), ro, vo)
+            pts[k] = ro
+        alt = np.linalg.norm(pts, axis=1) - self.surface_radius(pts, t0 + ts)
+        return float(alt.min())
+
     def escape_radius(self) -> float:
         """Radius beyond which a particle counts as having left [m]: 5x the mothership orbit."""
         return 5.0 * self.scenario.mothership.orbit_radius_m

@@ -29,6 +29,9 @@ class NavScenario(StrictModel):
 
     body: str = Field("bennu", description="body with cited constants")
     truth_gravity: Literal["point_mass", "polyhedron", "fast"] = "point_mass"
+    filter_gravity: Literal["point_mass", "harmonics", "fast", "polyhedron"] = Field(
+        "point_mass", description="the 12-state filters' own field (the paper: point mass)"
+    )
     shape: Literal["sphere", "default", "v20"] = Field(
         "sphere", description="surface for launch/landing: sphere of R_eq, synthetic, or v20 OBJ"
     )

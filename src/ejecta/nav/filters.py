@@ -18,16 +18,21 @@ Filters
     12 states, Phi from the variational equations integrated with the state (RK4), tangent-plane
     measurements, white-acceleration process noise q [m^2/s^3] (default 0).
 ``iekf12`` (default, the consistent one)
-    ``ekf12`` with an iterated measurement update (5 Gauss-Newton iterations, Bell & Cathey 1993)
-    and q = 1e-15 m^2/s^3. Why: with 10 m / 1 mm/s initial errors the range (scale) of this
-    angles-only problem is observable only through the curvature of the gravity field
-    (Woffinden & Geller 2009), and a one-shot linearisation about a wrong estimate adds
-    information that is not there. The plain EKF with Q = 0 (or the paper's 1e-30) reaches
-    ANEES ~ 1200 on the paper scenario against a band of [10.7, 13.4] (50 runs); with 0.1 m /
-    0.01 mm/s initial errors the same filter is consistent (ANEES 12.5), which isolates the
-    cause as linearisation error, not modelling or integration error (truth and filter agree to
-    5e-7 m over 10 h). Iterating the update removes most of it (ANEES ~100); a small process
-    noise absorbs the rest (it also covers unmodelled gravity when the truth is the polyhedron).
+    ``ekf12`` with an iterated measurement update (3 Gauss-Newton iterations, Bell & Cathey
+    1993) and white-acceleration noise on the particle only, q_p = 1e-15 m^2/s^3 (q_s = 0).
+    Why (measured on the paper scenario, 50 runs, band [10.7, 13.4]): with 10 m / 1 mm/s
+    initial errors, range (scale) in this angles-only problem is observable only through the
+    curvature of the gravity field (Woffinden & Geller 2009), and a one-shot linearisation
+    about a wrong estimate invents information. The plain EKF with Q = 0, or the paper's
+    1e-30 I, reaches ANEES ~1e3 (it grows through the track). Causes ruled out: integration
+    error (truth and filter agree to 5e-7 m over 10 h) and the 18-state form (``ekf18_paper``
+    and ``ekf12`` give the same ANEES). With 0.1 m / 0.01 mm/s initial errors the same EKF is
+    consistent (ANEES 12.5), so the cause is linearisation error. Iterating the update cuts
+    ANEES to ~100; what is left sits in the JOINT spacecraft-particle error (each body's own
+    6-state NEES stays near 6-11) and comes from the particle, whose gravity gradient near the
+    surface is ~35x the spacecraft's; a small particle process noise absorbs it and leaves the
+    run-averaged NEES flat at 11-13 over the 10 h. Noise on the spacecraft too makes it
+    underconfident late in the track (ANEES 7-9 at 10 h).
 ``cg18_paper``, ``cg12``
     Constant-gain variants for low processor load (the paper's closing proposal): the gain is a
     schedule K(t_k) precomputed before flight by running the matching EKF on the nominal
@@ -44,10 +49,16 @@ import numpy as np
 from scipy import stats
 
 from ejecta.core import nav as _k
+from ejecta.core import point_mass as _pm
 from ejecta.nav.measurements import form_code
 
 #: kernel kinds by state model
-_KINDS = {"ekf18": _k.KIND_EKF18, "ekf12": _k.KIND_EKF12, "cg18": _k.KIND_CG18, "cg12": _k.KIND_CG12}
+_KINDS = {
+    "ekf18": _k.KIND_EKF18,
+    "ekf12": _k.KIND_EKF12,
+    "cg18": _k.KIND_CG18,
+    "cg12": _k.KIND_CG12,
+}
 
 STATUS_NAMES = {
     _k.STATUS_OK: "ok",
@@ -155,9 +166,10 @@ register_filter(
     FilterSpec(
         "iekf12",
         "ekf12",
-        q=1e-15,
-        n_iter=5,
-        description="12 states, iterated update, q = 1e-15 m^2/s^3 (consistent, default)",
+        q=0.0,
+        q_particle=1e-15,
+        n_iter=3,
+        description="12 states, iterated update, particle q = 1e-15 m^2/s^3 (consistent, default)",
     )
 )
 register_filter(
@@ -166,7 +178,7 @@ register_filter(
         "cg18",
         form="los3",
         q=1e-30,
-        description="paper's constant-gain proposal: gain schedule of ekf18_paper on the nominal",
+        description="paper's constant-gain proposal: ekf18_paper schedule frozen after 1 h",
     )
 )
 register_filter(
@@ -174,8 +186,10 @@ register_filter(
         "cg12",
         "cg12",
         form="los3",
-        q=1e-15,
-        description="constant-gain schedule of a 12-state EKF (q = 1e-15) on the nominal",
+        q=0.0,
+        q_particle=1e-15,
+        n_iter=3,
+        description="gain schedule of iekf12, frozen after a 1 h acquisition",
     )
 )
 
@@ -266,6 +280,13 @@ class NavFilter:
         1.0 disables gating.
     max_rejects : int
         Consecutive rejections after which the track is declared lost.
+    gravity : GravityModel, optional
+        12-state filters only: propagate with this body-fixed field (its numba kernel; the
+        gradient for the STM by central differences) instead of the point mass ``mu``; e.g.
+        ``body.gravity_model("harmonics")`` when the truth is the polyhedron.
+    spin : (float, float)
+        Spin rate [rad/s] and spin acceleration [rad/s^2] of the body-fixed field (N = B at
+        t = 0); required with ``gravity``.
     """
 
     def __init__(
@@ -278,8 +299,25 @@ class NavFilter:
         eps_bennu: float | None = None,
         gate_probability: float = 0.99999,
         max_rejects: int = 10,
+        gravity: object | None = None,
+        spin: tuple[float, float] | None = None,
     ) -> None:
         self.spec = get_filter(spec)
+        if gravity is not None:
+            if self.spec.n_states == 18:
+                raise ValueError(
+                    f"filter {self.spec.name!r} uses the paper's point mass; pass gravity only "
+                    "to a 12-state filter"
+                )
+            if spin is None:
+                raise ValueError("spin=(rate [rad/s], accel [rad/s^2]) is required with gravity")
+            self._kern, self._kdata = gravity.kernel, gravity.kernel_data
+            self._use_field = True
+            self._spin = np.array([float(spin[0]), float(spin[1])])
+        else:
+            self._kern, self._kdata = _pm.accel_into, (float(mu),)
+            self._use_field = False
+            self._spin = np.zeros(2)
         if not (np.isfinite(mu) and mu > 0):
             raise ValueError(f"mu must be > 0 [m^3/s^2], got {mu}")
         if not eps > 0:
@@ -296,7 +334,9 @@ class NavFilter:
         self.use_bennu = bool(use_bennu)
         self.nis_dof = 4 if self.use_bennu else 2
         self.gate = (
-            0.0 if gate_probability >= 1.0 else float(stats.chi2.ppf(gate_probability, self.nis_dof))
+            0.0
+            if gate_probability >= 1.0
+            else float(stats.chi2.ppf(gate_probability, self.nis_dof))
         )
         self.max_rejects = int(max_rejects)
 
@@ -343,33 +383,36 @@ class NavFilter:
             self.max_rejects,
             K_sched,
             store_K,
+            self._use_field,
+            self._kern,
+            self._kdata,
+            self._spin,
         )
 
     def gain_schedule(self, x0: np.ndarray, P0: np.ndarray, times: np.ndarray) -> np.ndarray:
         """Precompute the gain schedule (T, n, 6) of a constant-gain filter before flight.
 
-        The matching EKF is run along the nominal trajectory (``x0`` propagated) with noise-free
-        nominal measurements at every epoch, so its innovations vanish and only the gain history
-        is kept.
+        The nominal trajectory is ``x0`` propagated with the filter's own model; the matching
+        EKF is then run along it with noise-free nominal measurements at every epoch, so its
+        innovations vanish and only the gain history is kept.
         """
         s = self.spec
         base = "ekf18" if s.model == "cg18" else "ekf12"
         n = s.n_states
         x0n, P0n = self._initial(x0, P0)
-        r_s, r_p = self.nominal_positions(x0, times)
-        z_p = _k.simulate_measurements(r_s, r_p, 0.0, 0.0, np.zeros((len(times), 4)))
-        z_p, z_b = z_p
-        valid = np.ones(len(times), dtype=np.bool_)
+        T = len(times)
+        none = np.zeros(T, dtype=np.bool_)
+        dummy = np.zeros((T, 3))
+        Xn = self._raw_run(base, x0n, P0n, times, dummy, dummy, none, np.zeros((1, n, 6)), False, s.form, 0.0)[0]
+        i_p = 9 if n == 18 else 6
+        r_s = np.ascontiguousarray(Xn[:, 0:3])
+        r_p = np.ascontiguousarray(Xn[:, i_p : i_p + 3])
+        z_p, z_b = _k.simulate_measurements(r_s, r_p, 0.0, 0.0, np.zeros((T, 4)))
+        valid = np.ones(T, dtype=np.bool_)
         out = self._raw_run(
             base, x0n, P0n, times, z_p, z_b, valid, np.zeros((1, n, 6)), True, s.form, 0.0
         )
         return out[7]
-
-    def nominal_positions(self, x0: np.ndarray, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Positions (T, 3) of spacecraft and particle propagated from ``x0`` (no landing stop)."""
-        ys, _ = _k.propagate_pm(np.ascontiguousarray(x0[0:6]), times, self.mu, self.spec.max_step, 0.0)
-        yp, _ = _k.propagate_pm(np.ascontiguousarray(x0[6:12]), times, self.mu, self.spec.max_step, 0.0)
-        return np.ascontiguousarray(ys[:, :3]), np.ascontiguousarray(yp[:, :3])
 
     def _initial(self, x0: np.ndarray, P0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         if self.spec.n_states == 18:
@@ -483,7 +526,9 @@ class NavFilter:
         ekf = NavFilter.__new__(NavFilter)
         ekf.__dict__.update(self.__dict__)
         ekf.spec = s.with_options(model="ekf18" if s.model == "cg18" else "ekf12")
-        a = ekf.run(times[: kw + 1], z_p[: kw + 1], x0, P0, z_b=z_b[: kw + 1], valid=valid[: kw + 1])
+        a = ekf.run(
+            times[: kw + 1], z_p[: kw + 1], x0, P0, z_b=z_b[: kw + 1], valid=valid[: kw + 1]
+        )
         if a.lost:
             return a
         v2 = valid[kw:].copy()
@@ -500,8 +545,16 @@ def concat_results(parts: list[FilterResult], times: np.ndarray) -> FilterResult
 
     Pads with the last estimate when a leg was lost before the end.
     """
-    X = np.concatenate([parts[0].x[:-1]] + [p.x[:-1] for p in parts[1:-1]] + [parts[-1].x]) if len(parts) > 1 else parts[0].x
-    PP = np.concatenate([parts[0].P[:-1]] + [p.P[:-1] for p in parts[1:-1]] + [parts[-1].P]) if len(parts) > 1 else parts[0].P
+    X = (
+        np.concatenate([parts[0].x[:-1]] + [p.x[:-1] for p in parts[1:-1]] + [parts[-1].x])
+        if len(parts) > 1
+        else parts[0].x
+    )
+    PP = (
+        np.concatenate([parts[0].P[:-1]] + [p.P[:-1] for p in parts[1:-1]] + [parts[-1].P])
+        if len(parts) > 1
+        else parts[0].P
+    )
     nis = [parts[0].nis[:-1]] + [p.nis[:-1] for p in parts[1:-1]] + [parts[-1].nis]
     acc = [parts[0].accepted[:-1]] + [p.accepted[:-1] for p in parts[1:-1]] + [parts[-1].accepted]
     # the boundary epoch's measurement was used by the earlier leg

@@ -53,12 +53,14 @@ class Truth:
     body: Any = None
 
 
-def circular_orbit(mu: float, radius: float, incl_deg: float, raan_deg: float, u_deg: float) -> np.ndarray:
+def circular_orbit(
+    mu: float, radius: float, incl_deg: float, raan_deg: float, u_deg: float
+) -> np.ndarray:
     """Inertial [r, v] (6,) on a circular orbit [m, m/s] at argument of latitude ``u_deg``."""
-    i, O, u = np.radians([incl_deg, raan_deg, u_deg])
+    i, raan, u = np.radians([incl_deg, raan_deg, u_deg])
     p = np.array([np.cos(u), np.sin(u), 0.0])
     q = np.array([-np.sin(u), np.cos(u), 0.0])
-    Rz = np.array([[np.cos(O), -np.sin(O), 0], [np.sin(O), np.cos(O), 0], [0, 0, 1]])
+    Rz = np.array([[np.cos(raan), -np.sin(raan), 0], [np.sin(raan), np.cos(raan), 0], [0, 0, 1]])
     Rx = np.array([[1, 0, 0], [0, np.cos(i), -np.sin(i)], [0, np.sin(i), np.cos(i)]])
     C = Rz @ Rx
     return np.r_[radius * (C @ p), np.sqrt(mu / radius) * (C @ q)]
@@ -87,7 +89,9 @@ def _body_for(cfg: NavScenario) -> Any:
         import ejecta
 
         root = Path(ejecta.__file__).resolve().parents[3]
-        obj = root / "shared" / "data" / "bennu" / "g_12580mm_spc_obj_0000n00000_v020_noComments.obj"
+        obj = (
+            root / "shared" / "data" / "bennu" / "g_12580mm_spc_obj_0000n00000_v020_noComments.obj"
+        )
         return Body.from_obj(obj, units="km")
     return Body.default(cfg.body)
 
@@ -107,7 +111,9 @@ def _propagate_field(body: Any, y0: np.ndarray, times: np.ndarray, gravity: str)
             a_B = g.acceleration((C.T @ y[:3])[None, :])[0]
             return np.r_[y[3:], C @ a_B]
 
-        sol = solve_ivp(rhs, (times[0], times[-1]), y0, t_eval=times, method="DOP853", rtol=1e-10, atol=1e-9)
+        sol = solve_ivp(
+            rhs, (times[0], times[-1]), y0, t_eval=times, method="DOP853", rtol=1e-10, atol=1e-9
+        )
         return sol.y.T
 
 
@@ -125,7 +131,9 @@ def make_truth(cfg: NavScenario) -> Truth:
         r_B = R * n_B
     else:
         if cfg.shape == "sphere":
-            raise ValueError("shape must be 'default' or 'v20' when truth_gravity is not point_mass")
+            raise ValueError(
+                "shape must be 'default' or 'v20' when truth_gravity is not point_mass"
+            )
         body = _body_for(cfg)
         mu = body.mu
         w = body.spin_rate
@@ -134,14 +142,17 @@ def make_truth(cfg: NavScenario) -> Truth:
         r_B, n_B = r_B[0], n_B[0]
         r_B = r_B + 1e-3 * n_B  # start just above the facet
     y_p0 = launch_state(r_B, n_B, cfg.launch_speed_m_s, w, cfg.launch_adds_spin)
-    y_s0 = circular_orbit(mu, cfg.sc_radius_m, cfg.sc_inclination_deg, cfg.sc_raan_deg, cfg.sc_arg_lat_deg)
+    y_s0 = circular_orbit(
+        mu, cfg.sc_radius_m, cfg.sc_inclination_deg, cfg.sc_raan_deg, cfg.sc_arg_lat_deg
+    )
     # spacecraft, possibly in two legs around a known manoeuvre
-    legs = [(times, y_s0)]
     if cfg.maneuver is not None:
         tm = cfg.maneuver.time_h * 3600.0
         km = int(np.searchsorted(times, tm - 1e-9))
         if not 0 < km < len(times):
-            raise ValueError(f"maneuver.time_h must fall inside the track, got {cfg.maneuver.time_h}")
+            raise ValueError(
+                f"maneuver.time_h must fall inside the track, got {cfg.maneuver.time_h}"
+            )
     if body is None:
         if cfg.maneuver is None:
             x_s, _ = _k.propagate_pm(y_s0, times, mu, TRUTH_STEP_S, 0.0)
@@ -154,7 +165,6 @@ def make_truth(cfg: NavScenario) -> Truth:
             x_s = np.vstack([a[:-1], b])
         x_p, n_valid = _k.propagate_pm(y_p0, times, mu, TRUTH_STEP_S, R)
     else:
-        del legs
         if cfg.maneuver is None:
             x_s = _propagate_field(body, y_s0, times, cfg.truth_gravity)
         else:
@@ -169,7 +179,9 @@ def make_truth(cfg: NavScenario) -> Truth:
         ok = np.all(np.isfinite(x_p), axis=1)
         if not np.all(ok):
             n_valid = int(np.argmin(ok))
-        r_B = np.einsum("tij,tj->ti", body.dcm_NB(times[:n_valid]).transpose(0, 2, 1), x_p[:n_valid, :3])
+        r_B = np.einsum(
+            "tij,tj->ti", body.dcm_NB(times[:n_valid]).transpose(0, 2, 1), x_p[:n_valid, :3]
+        )
         inside = body.is_inside(r_B)
         inside[0] = False
         if np.any(inside):

@@ -73,10 +73,15 @@ class TrackResult:
     def final_position_error(self) -> dict[str, float]:
         """Final position error norms {"spacecraft": m, "particle": m}."""
         e = self.errors[-1]
-        return {"spacecraft": float(np.linalg.norm(e[0:3])), "particle": float(np.linalg.norm(e[6:9]))}
+        return {
+            "spacecraft": float(np.linalg.norm(e[0:3])),
+            "particle": float(np.linalg.norm(e[6:9])),
+        }
 
 
-def _convergence(times: np.ndarray, P: np.ndarray, threshold: float, lost: bool) -> tuple[bool, float | None]:
+def _convergence(
+    times: np.ndarray, P: np.ndarray, threshold: float, lost: bool
+) -> tuple[bool, float | None]:
     sig = np.sqrt(np.trace(P[:, 6:9, 6:9], axis1=1, axis2=2))
     bad = ~(sig < threshold)
     if lost or bad[-1]:
@@ -106,6 +111,9 @@ def track(
     max_range_m: float = np.inf,
     maneuvers: list[tuple[float, np.ndarray]] | None = None,
     converge_sigma_m: float = 2.0,
+    landed: bool = False,
+    gravity: object | None = None,
+    spin: tuple[float, float] | None = None,
 ) -> TrackResult:
     """Track a particle from a spacecraft with line-of-sight measurements only.
 
@@ -144,6 +152,11 @@ def track(
         truth must already contain them).
     converge_sigma_m : float [m]
         Convergence threshold on the particle's 1-sigma RSS position.
+    landed : bool
+        The truth ends because the particle reached the surface (reported as the end reason).
+    gravity, spin : optional
+        The filter's own body-fixed field and the body's (spin rate, spin acceleration), for
+        12-state filters (see :class:`ejecta.nav.NavFilter`); default: the point mass ``mu``.
 
     Returns
     -------
@@ -154,14 +167,18 @@ def track(
     xp = np.ascontiguousarray(truth_particle, dtype=np.float64)
     T = times.shape[0]
     if xs.shape != (T, 6) or xp.shape != (T, 6):
-        raise ValueError(f"truth_sc and truth_particle must be ({T}, 6), got {xs.shape}, {xp.shape}")
+        raise ValueError(
+            f"truth_sc and truth_particle must be ({T}, 6), got {xs.shape}, {xp.shape}"
+        )
     if not np.all(np.isfinite(xs)) or not np.all(np.isfinite(xp)):
         raise ValueError("truth trajectories must be finite (truncate times at the landing)")
     if not 0.0 <= dropout_probability < 1.0:
         raise ValueError(f"dropout_probability must be in [0, 1), got {dropout_probability}")
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     spec = get_filter(filter)
-    nf = NavFilter(spec, mu, noise_rad, use_bennu=use_bennu, eps_bennu=noise_bennu_rad)
+    nf = NavFilter(
+        spec, mu, noise_rad, use_bennu=use_bennu, eps_bennu=noise_bennu_rad, gravity=gravity, spin=spin
+    )
     x_true0 = np.r_[xs[0], xp[0]]
     if P0 is None:
         sig = np.r_[[sigma_pos_m] * 3, [sigma_vel_m_s] * 3, [sigma_pos_m] * 3, [sigma_vel_m_s] * 3]
@@ -178,14 +195,16 @@ def track(
     drop = rng.random(T) < dropout_probability
     valid = ~drop
     if occultation_radius_m is not None:
-        valid &= ~_k.occulted(np.ascontiguousarray(xs[:, :3]), np.ascontiguousarray(xp[:, :3]), occultation_radius_m)
+        valid &= ~_k.occulted(
+            np.ascontiguousarray(xs[:, :3]), np.ascontiguousarray(xp[:, :3]), occultation_radius_m
+        )
     if np.isfinite(max_range_m):
         valid &= np.linalg.norm(xp[:, :3] - xs[:, :3], axis=1) <= max_range_m
     res = _run_with_maneuvers(nf, times, z_p, z_b, valid, np.asarray(x0, float), P0, maneuvers)
     err = res.x - np.c_[xs, xp]
     ne = _nees(err, res.P)
     conv, tconv = _convergence(times, res.P, converge_sigma_m, res.lost)
-    reason = res.status if res.lost else "duration"
+    reason = res.status if res.lost else ("landed" if landed else "duration")
     return TrackResult(
         converged=conv,
         convergence_time=tconv,
@@ -241,7 +260,9 @@ def _run_with_maneuvers(
 # Monte Carlo
 
 
-def _track_case(cfg: NavScenario, truth: Truth, filt: str | FilterSpec, seed: int, i: int) -> dict[str, Any]:
+def _track_case(
+    cfg: NavScenario, truth: Truth, filt: str | FilterSpec, seed: int, i: int
+) -> dict[str, Any]:
     rng = case_rng(seed, i)
     man = None
     if cfg.maneuver is not None:
@@ -263,6 +284,9 @@ def _track_case(cfg: NavScenario, truth: Truth, filt: str | FilterSpec, seed: in
         max_range_m=cfg.max_range_m,
         maneuvers=man,
         converge_sigma_m=cfg.converge_sigma_m,
+        landed=truth.landed,
+        gravity=grav,
+        spin=spin,
     )
     return {
         "errors": r.errors,
@@ -301,7 +325,10 @@ def run_tracking(config: NavRunConfig, *, filter: str | None = None) -> dict[str
         from ejecta.parallel import dask_client
 
         with dask_client(config.workers, config.scheduler) as client:
-            futs = [client.submit(_track_case, cfg, truth, spec, config.seed, i, pure=False) for i in range(runs)]
+            futs = [
+                client.submit(_track_case, cfg, truth, spec, config.seed, i, pure=False)
+                for i in range(runs)
+            ]
             cases = client.gather(futs)
     else:
         cases = [_track_case(cfg, truth, spec, config.seed, i) for i in range(runs)]

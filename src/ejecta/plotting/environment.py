@@ -55,8 +55,12 @@ def fig_launch_statistics(table: pd.DataFrame) -> Figure:
     per_day = observed_per_day(table)
     a2.bar(per_day["day"], per_day["launched"], color="tab:gray", label="launched")
     if per_day["launched"].size:
-        a2.axhline(per_day["launched"].mean(), color="k", ls="--",
-                   label=f"mean {per_day['launched'].mean():.1f}/day")
+        a2.axhline(
+            per_day["launched"].mean(),
+            color="k",
+            ls="--",
+            label=f"mean {per_day['launched'].mean():.1f}/day",
+        )
     a2.set_xlabel("day")
     a2.set_ylabel("particles launched")
     a2.legend()
@@ -92,8 +96,15 @@ def fig_outcomes(table: pd.DataFrame, literature: dict[str, float] | None = None
     model = [float((table["outcome"] == o).sum()) / n for o in names]
     x = np.arange(len(names))
     ax.bar(x - 0.2, model, 0.4, color=[_COLORS[o] for o in names], label="model")
-    ax.bar(x + 0.2, [lit[o] for o in names], 0.4, color="none", edgecolor="k", hatch="//",
-           label="Chesley et al. 2020")
+    ax.bar(
+        x + 0.2,
+        [lit[o] for o in names],
+        0.4,
+        color="none",
+        edgecolor="k",
+        hatch="//",
+        label="Chesley et al. 2020",
+    )
     ax.set_xticks(x, names)
     ax.set_ylabel("fraction of particles")
     ax.legend()
@@ -107,10 +118,18 @@ def fig_observed_per_day(table: pd.DataFrame) -> Figure:
     ax.bar(d["day"], d["launched"], color="lightgray", label="launched")
     ax.bar(d["day"], d["observed"], color="tab:orange", label="observed")
     if len(d):
-        ax.axhline(d["observed"].mean(), color="tab:orange", ls="--",
-                   label=f"observed mean {d['observed'].mean():.1f}/day")
-        ax.axhline(d["launched"].mean(), color="k", ls="--",
-                   label=f"launched mean {d['launched'].mean():.1f}/day")
+        ax.axhline(
+            d["observed"].mean(),
+            color="tab:orange",
+            ls="--",
+            label=f"observed mean {d['observed'].mean():.1f}/day",
+        )
+        ax.axhline(
+            d["launched"].mean(),
+            color="k",
+            ls="--",
+            label=f"launched mean {d['launched'].mean():.1f}/day",
+        )
     ax.set_xlabel("day")
     ax.set_ylabel("particles")
     ax.legend()
@@ -154,7 +173,10 @@ def _shape_outline(body: Any) -> np.ndarray | None:
 
 
 def fig_trajectories(
-    traj_B: np.ndarray, valid: np.ndarray, outcome: np.ndarray, body: Any,
+    traj_B: np.ndarray,
+    valid: np.ndarray,
+    outcome: np.ndarray,
+    body: Any,
     table: pd.DataFrame | None = None,
 ) -> Figure:
     """Body-fixed trajectories in two projections and landing sites on a map.
@@ -172,16 +194,20 @@ def fig_trajectories(
     fig, axes = plt.subplots(1, 3, figsize=(15, 5), layout="constrained")
     v = _shape_outline(body)
     r = float(getattr(body.shape, "max_radius", 300.0))
-    for ax, (i, j, name) in zip(axes[:2], ((0, 1, "x-y (pole view)"), (0, 2, "x-z")),
-                                 strict=True):
+    for ax, (i, j, name) in zip(axes[:2], ((0, 1, "x-y (pole view)"), (0, 2, "x-z")), strict=True):
         if v is not None:
             ax.scatter(v[:, i], v[:, j], s=0.2, c="0.6")
         else:
             ax.add_patch(plt.Circle((0, 0), r, color="0.8"))
         for k in range(traj_B.shape[0]):
             m = valid[k]
-            ax.plot(traj_B[k, m, i], traj_B[k, m, j], lw=0.6,
-                    color=_COLORS.get(str(outcome[k]), "k"), alpha=0.8)
+            ax.plot(
+                traj_B[k, m, i],
+                traj_B[k, m, j],
+                lw=0.6,
+                color=_COLORS.get(str(outcome[k]), "k"),
+                alpha=0.8,
+            )
         ax.set_aspect("equal")
         lim = 4.0 * r
         ax.set_xlim(-lim, lim)
@@ -191,8 +217,9 @@ def fig_trajectories(
     if table is not None:
         land = table.dropna(subset=["land_lat_deg"])
         ax.scatter(table["lon_deg"], table["lat_deg"], s=6, c="0.7", label="launch sites")
-        ax.scatter(land["land_lon_deg"], land["land_lat_deg"], s=6, c="tab:blue",
-                   label="landing sites")
+        ax.scatter(
+            land["land_lon_deg"], land["land_lat_deg"], s=6, c="tab:blue", label="landing sites"
+        )
         ax.legend(loc="lower left", fontsize=8)
     ax.set_xlim(-180, 180)
     ax.set_ylim(-90, 90)
@@ -214,18 +241,42 @@ def trajectories_html(
     shape = getattr(body, "shape", None)
     if shape is not None and hasattr(shape, "faces"):
         vtx, f = np.asarray(shape.vertices), np.asarray(shape.faces)
-        data.append(go.Mesh3d(x=vtx[:, 0], y=vtx[:, 1], z=vtx[:, 2], i=f[:, 0], j=f[:, 1],
-                              k=f[:, 2], color="lightgray", opacity=1.0, name=body.name))
+        data.append(
+            go.Mesh3d(
+                x=vtx[:, 0],
+                y=vtx[:, 1],
+                z=vtx[:, 2],
+                i=f[:, 0],
+                j=f[:, 1],
+                k=f[:, 2],
+                color="lightgray",
+                opacity=1.0,
+                name=body.name,
+            )
+        )
     for k in range(traj_B.shape[0]):
         m = valid[k]
-        data.append(go.Scatter3d(
-            x=traj_B[k, m, 0], y=traj_B[k, m, 1], z=traj_B[k, m, 2], mode="lines",
-            line={"color": _HTML_COLORS.get(str(outcome[k]), "black"), "width": 2},
-            name=f"{k}: {outcome[k]}", showlegend=False))
+        data.append(
+            go.Scatter3d(
+                x=traj_B[k, m, 0],
+                y=traj_B[k, m, 1],
+                z=traj_B[k, m, 2],
+                mode="lines",
+                line={"color": _HTML_COLORS.get(str(outcome[k]), "black"), "width": 2},
+                name=f"{k}: {outcome[k]}",
+                showlegend=False,
+            )
+        )
     fig = go.Figure(data=data)
-    fig.update_layout(scene={"aspectmode": "data", "xaxis_title": "x_B [m]",
-                             "yaxis_title": "y_B [m]", "zaxis_title": "z_B [m]"},
-                      title="Sample trajectories, body-fixed frame")
+    fig.update_layout(
+        scene={
+            "aspectmode": "data",
+            "xaxis_title": "x_B [m]",
+            "yaxis_title": "y_B [m]",
+            "zaxis_title": "z_B [m]",
+        },
+        title="Sample trajectories, body-fixed frame",
+    )
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.write_html(path, include_plotlyjs=True)
@@ -237,10 +288,13 @@ def save_all(table: pd.DataFrame, out_dir: str | Path) -> list[Path]:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
-    for name, f in (("launch_statistics", fig_launch_statistics),
-                    ("flight_times", fig_flight_times), ("outcomes", fig_outcomes),
-                    ("observed_per_day", fig_observed_per_day),
-                    ("landing_latitudes", fig_landing_latitudes)):
+    for name, f in (
+        ("launch_statistics", fig_launch_statistics),
+        ("flight_times", fig_flight_times),
+        ("outcomes", fig_outcomes),
+        ("observed_per_day", fig_observed_per_day),
+        ("landing_latitudes", fig_landing_latitudes),
+    ):
         fig = f(table)
         p = out / f"{name}.png"
         fig.savefig(p, dpi=110)

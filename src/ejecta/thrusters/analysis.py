@@ -14,8 +14,8 @@ Single-failure tolerance is positive 2-spanning (every open half-space holds at 
 checked by repeating the tests with each thruster removed.
 
 Counting (Marcus 1984, Discrete Applied Mathematics 9:47-67; REFERENCES.md section 5): a positive
-spanning set of R^d has at least d + 1 vectors, so 6-DOF control needs N >= 7. For 2-spanning, take a
-hyperplane through 5 independent columns and tilt it slightly so all 5 fall on one chosen side;
+spanning set of R^d has at least d + 1 vectors, so 6-DOF control needs N >= 7. For 2-spanning, take
+a hyperplane through 5 independent columns and tilt it slightly so all 5 fall on one chosen side;
 each open side then holds only columns of the remaining N - 5, and each side needs two of them, so
 N - 5 >= 4, i.e. N >= 9: 8 thrusters can never be single-failure tolerant.
 """
@@ -81,7 +81,12 @@ def positive_null_vector(A: np.ndarray) -> tuple[float, np.ndarray]:
     a_ub = np.hstack([-np.eye(n), np.ones((n, 1))])
     b_ub = np.zeros(n)
     res = linprog(
-        c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=[(None, None)] * (n + 1),
+        c,
+        A_ub=a_ub,
+        b_ub=b_ub,
+        A_eq=a_eq,
+        b_eq=b_eq,
+        bounds=[(None, None)] * (n + 1),
         method="highs",
     )
     if res.status != 0:
@@ -167,8 +172,8 @@ def counting_explanation(n: int) -> str:
         "span R^6; a positive spanning set of R^d has at least d+1 = 7 vectors, so N >= 7. "
         "Single-failure tolerance needs positive 2-spanning (every open half-space holds >= 2 "
         "columns): a hyperplane through 5 independent columns, tilted so those 5 fall on one side, "
-        "leaves the other N-5 columns to put 2 on each side, so N >= 9 (Marcus 1984, Discrete Appl. "
-        "Math. 9:47-67); 8 can never be fault tolerant."
+        "leaves the other N-5 columns to put 2 on each side, so N >= 9 (Marcus 1984, "
+        "Discrete Appl. Math. 9:47-67); 8 can never be fault tolerant."
     )
     if n < MIN_CONTROLLABLE:
         tail = f" With N={n} < 7 the set cannot be controllable in 6 DOF."

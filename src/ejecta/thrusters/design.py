@@ -1,8 +1,8 @@
 """Evolutionary design of thruster layouts that maximise the worst single-failure command ball.
 
-The paper proposes improving its 9-thruster asymmetric layouts with genetic algorithms. Here a pymoo
-genetic algorithm searches positions on the spherical bus and thrust directions that satisfy the plume
-constraint by construction, maximising the exact worst single-failure command-ball radius
+The paper proposes improving its 9-thruster asymmetric layouts with genetic algorithms. Here a
+pymoo genetic algorithm searches positions on the spherical bus and thrust directions that satisfy
+the plume constraint by construction, maximising the exact worst single-failure command-ball radius
 (:mod:`ejecta.core.thrusters`).
 
 Parameterisation (4 genes per thruster, all boxed):
@@ -13,11 +13,11 @@ clears the bus by ``alpha >= alpha_min`` = the plume half-angle. Tangent-ish dir
 authority; the plume constraint is never violated, so no penalty is needed for it.
 
 Feasible (positively 2-spanning) layouts are rare among random ones, so the fitness is graded: a
-fault-tolerant layout scores its worst single-failure radius (> 0); any other scores ``margin2 <= 0``,
-the smallest second-largest signed projection of the off-hyperplane columns over all facet
-hyperplanes (:func:`ejecta.core.thrusters.radius_stats`), which rises continuously to 0 exactly when
-the layout becomes 2-spanning. The search therefore climbs toward feasibility instead of
-wandering on a flat zero.
+fault-tolerant layout scores its worst single-failure radius (> 0); any other scores
+``margin2 <= 0``, the smallest second-largest signed projection of the off-hyperplane columns
+over all facet hyperplanes (:func:`ejecta.core.thrusters.radius_stats`), which rises
+continuously to 0 exactly when the layout becomes 2-spanning. The search therefore climbs toward
+feasibility instead of wandering on a flat zero.
 """
 
 from __future__ import annotations
@@ -27,7 +27,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-
 from pymoo.core.problem import Problem
 from pymoo.core.termination import Termination
 
@@ -67,7 +66,11 @@ def columns_batch(pos: np.ndarray, u: np.ndarray, radius: float) -> np.ndarray:
 
 
 def fitness(
-    genes: np.ndarray, n: int, radius: float, alpha_min_deg: float = 0.0, objective: str = "worst_failure"
+    genes: np.ndarray,
+    n: int,
+    radius: float,
+    alpha_min_deg: float = 0.0,
+    objective: str = "worst_failure",
 ) -> tuple[np.ndarray, np.ndarray]:
     """Graded fitness (higher is better) and the exact radius for each row of ``genes``.
 
@@ -234,6 +237,7 @@ def design_layout(
             problem, algorithm, termination=term, seed=int(ss.generate_state(1)[0]), verbose=False
         )
         n_evals += int(res.algorithm.evaluator.n_eval)
+        term = res.algorithm.termination  # pymoo works on a copy of the termination object
         if term.first_feasible_gen is not None and first_feasible_s is None:
             first_feasible_s = time.perf_counter() - t0
         pop_x = res.algorithm.pop.get("X")

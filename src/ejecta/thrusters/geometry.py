@@ -141,7 +141,7 @@ class ThrusterSet:
 
     # ------------------------------------------------------------------ plume constraint
     def outward_normals(self) -> np.ndarray:
-        """Outward bus normal at each thruster (N, 3): radial for a sphere, face normal for a box."""
+        """Outward bus normal at each thruster (N, 3): radial (sphere) or the face normal (box)."""
         if self.bus == "sphere":
             nr = np.linalg.norm(self.positions, axis=1)
             safe = np.where(nr > 0, nr, 1.0)

@@ -1,0 +1,176 @@
+"""Lambert benchmark: ejecta's Izzo solver vs pykep 3.0.1 and lamberthub 1.0.0, same run, one core.
+
+2,000 random zero-revolution Bennu-scale problems (|r| uniform 300-1500 m, directions uniform,
+tof uniform 600-200000 s, GM 4.892 m^3/s^2). Prints per-solve times side by side with ratios
+and writes results/bench/lambert.json. Timings are the best of several repeats (the machine is
+shared). pykep's wheel lacks trajopt/gym/tops/*.json: create them ('{}') in site-packages if the
+import fails.
+
+    .venv/bin/python benchmarks/bench_lambert.py [--quick] [--n 2000]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+from pathlib import Path
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+from ejecta.core import lambert as core  # noqa: E402
+from ejecta.core.kepler import propagate_kepler_batch  # noqa: E402
+from ejecta.lambert import solve, solve_batch  # noqa: E402
+
+MU = 4.892
+
+
+def problems(n, seed=2015):
+    rng = np.random.default_rng(seed)
+
+    def rv():
+        d = rng.normal(size=(n, 3))
+        d /= np.linalg.norm(d, axis=1)[:, None]
+        return d * rng.uniform(300.0, 1500.0, n)[:, None]
+
+    return rv(), rv(), rng.uniform(600.0, 200000.0, n)
+
+
+def best_time(fn, repeats):
+    fn()  # warm-up (JIT, caches)
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true", help="fewer repeats")
+    ap.add_argument("--n", type=int, default=2000)
+    ap.add_argument("--out", default="results/bench/lambert.json")
+    args = ap.parse_args()
+    n = args.n
+    rep_fast = 20 if args.quick else 200
+    rep_slow = 2 if args.quick else 7
+    r1, r2, tof = problems(n)
+    rows = {}
+
+    v1, v2, st = solve_batch(MU, r1, r2, tof)
+    assert np.all(st == 0)
+    rp, _, _ = propagate_kepler_batch(MU, r1, v1, tof)
+    closure = float(np.max(np.linalg.norm(rp - r2, axis=1) / np.linalg.norm(r2, axis=1)))
+
+    rows["ejecta solve_batch (serial numba)"] = best_time(
+        lambda: solve_batch(MU, r1, r2, tof), rep_fast
+    )
+    out1, out2, sts = np.empty((n, 3)), np.empty((n, 3)), np.empty(n, np.int8)
+    rows["ejecta core.solve_batch_into (kernel only)"] = best_time(
+        lambda: core.solve_batch_into(MU, r1, r2, tof, 0, True, True, out1, out2, sts), rep_fast
+    )
+
+    def scalar():
+        for i in range(n):
+            solve(MU, r1[i], r2[i], tof[i])
+
+    rows["ejecta solve (scalar, Python loop)"] = best_time(scalar, rep_slow)
+
+    anchors = {}
+    try:
+        import pykep as pk
+
+        def pykep_loop():
+            for i in range(n):
+                _ = pk.lambert_problem(r1[i], r2[i], tof[i], MU, False, 0).v0
+
+        rows["pykep 3.0.1 lambert_problem (per problem)"] = best_time(pykep_loop, rep_slow)
+        pv = np.array(
+            [pk.lambert_problem(r1[i], r2[i], tof[i], MU, False, 0).v0[0] for i in range(n)]
+        )
+        anchors["pykep_max_rel_dv1"] = float(
+            np.max(np.linalg.norm(pv - v1, axis=1) / np.linalg.norm(v1, axis=1))
+        )
+        anchors["pykep_version"] = pk.__version__
+    except Exception as err:  # anchors are optional: report, do not fail
+        anchors["pykep_error"] = repr(err)
+    try:
+        import lamberthub
+        from lamberthub import izzo2015
+
+        def lh_kw():
+            for i in range(n):
+                izzo2015(mu=MU, r1=r1[i], r2=r2[i], tof=tof[i], M=0, prograde=True, low_path=True)
+
+        def lh_pos():
+            for i in range(n):
+                izzo2015(MU, r1[i], r2[i], tof[i], 0, True, True, 35, 1e-5, 1e-7)
+
+        rows["lamberthub izzo2015 (positional)"] = best_time(lh_pos, rep_slow)
+        nk = min(n, 200)
+        r1k, r2k, tofk = r1[:nk], r2[:nk], tof[:nk]
+
+        def lh_kw_small():
+            for i in range(nk):
+                izzo2015(
+                    mu=MU, r1=r1k[i], r2=r2k[i], tof=tofk[i], M=0, prograde=True, low_path=True
+                )
+
+        rows["lamberthub izzo2015 (keyword)"] = best_time(lh_kw_small, rep_slow) * n / nk
+        lv = np.array(
+            [izzo2015(MU, r1[i], r2[i], tof[i], 0, True, True, 35, 1e-5, 1e-7)[0] for i in range(n)]
+        )
+        anchors["lamberthub_max_rel_dv1"] = float(
+            np.max(np.linalg.norm(lv - v1, axis=1) / np.linalg.norm(v1, axis=1))
+        )
+        anchors["lamberthub_version"] = getattr(lamberthub, "__version__", "1.0.0")
+        del lh_kw
+    except Exception as err:
+        anchors["lamberthub_error"] = repr(err)
+
+    ours = rows["ejecta solve_batch (serial numba)"]
+    print(f"Lambert, {n} random zero-rev Bennu problems, one core, best of repeats")
+    print(f"{'solver':46s} {'ns/solve':>10s} {'vs solve_batch':>15s}")
+    result_rows = []
+    for name, t in rows.items():
+        ns = t / n * 1e9
+        ratio = t / ours
+        print(f"{name:46s} {ns:10.1f} {ratio:14.2f}x")
+        result_rows.append({"solver": name, "ns_per_solve": ns, "ratio_to_solve_batch": ratio})
+    print(f"closure of our solutions (Kepler-propagated |r - r2|/|r2|): max {closure:.2e}")
+    for k, v in anchors.items():
+        print(f"{k}: {v}")
+    target = 200.0
+    ns_ours = ours / n * 1e9
+    print(
+        f"target <= {target:.0f} ns/solve: "
+        f"{'met' if ns_ours <= target else 'NOT met'} ({ns_ours:.0f})"
+    )
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(
+        json.dumps(
+            {
+                "benchmark": "lambert",
+                "n_problems": n,
+                "quick": args.quick,
+                "rows": result_rows,
+                "closure_max_rel": closure,
+                "anchors": anchors,
+                "target_ns": target,
+                "machine": platform.platform(),
+                "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+            },
+            indent=2,
+        )
+    )
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()

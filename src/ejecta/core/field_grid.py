@@ -1,0 +1,287 @@
+"""Fast gravity: a cubic B-spline potential grid blended into spherical harmonics (numba).
+
+Inside the sphere ``r <= r_in`` the potential is the tensor-product cubic B-spline
+
+    U(x) = sum_ijk c_ijk B((x - x0)/h - i) B((y - y0)/h - j) B((z - z0)/h - k)
+
+whose coefficients interpolate node values (Unser 1999, IEEE Signal Processing Magazine 16(6):22,
+"Splines: a perfect fit for signal and image processing"); the acceleration is its exact gradient,
+so the field is conservative (the Jacobi integral of the interpolated field is exact) and C^1.
+Outside ``r_out`` the exterior spherical-harmonic series is used, truncated adaptively at the
+degree where (R_B / r)^n < tol. Between ``r_in`` and ``r_out`` the potentials are blended with a
+quintic smoothstep s(r) and the acceleration is the gradient of the blend
+``a = (1 - s) a_g + s a_h + (U_h - U_g) s'(r) r / |r|`` (still conservative).
+
+Optionally, grid cells flagged in ``exact`` (those within a given altitude of the surface) are
+evaluated with the exact polyhedron instead (:mod:`ejecta.core.polyhedron`), trading speed for
+exactness in the thin layer where facet-scale structure limits the interpolation.
+
+Kernel data: ``(coef, lo, inv_h, r_in, r_out, mu, rref, C, S, r_brill, tol, exact, *pdata)``
+with coef (nx, ny, nz) B-spline coefficients, lo (3,) the position of node (0, 0, 0) [m], inv_h
+[1/m], the radii [m], the harmonic data of :mod:`ejecta.core.harmonics` (C, S unnormalised),
+exact (nx-1, ny-1, nz-1) uint8 cell flags (shape (1, 1, 1) when unused) followed by the seven
+items of the polyhedron kernel data (flattened: numba's parallel loops reject nested tuples).
+"""
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from ejecta.core import polyhedron as _poly
+
+
+@njit(cache=True, fastmath=True)
+def _spline_eval(r: np.ndarray, coef: np.ndarray, lo: np.ndarray, inv_h: float,
+                 out: np.ndarray) -> float:
+    ux = (r[0] - lo[0]) * inv_h
+    uy = (r[1] - lo[1]) * inv_h
+    uz = (r[2] - lo[2]) * inv_h
+    ix = int(math.floor(ux))
+    iy = int(math.floor(uy))
+    iz = int(math.floor(uz))
+    tx = ux - ix
+    ty = uy - iy
+    tz = uz - iz
+    wx = np.empty(4)
+    wy = np.empty(4)
+    wz = np.empty(4)
+    dx = np.empty(4)
+    dy = np.empty(4)
+    dz = np.empty(4)
+    for t, w, d in ((tx, wx, dx), (ty, wy, dy), (tz, wz, dz)):
+        s = 1.0 - t
+        t2 = t * t
+        w[0] = s * s * s / 6.0
+        w[1] = (3.0 * t2 * t - 6.0 * t2 + 4.0) / 6.0
+        w[2] = (-3.0 * t2 * t + 3.0 * t2 + 3.0 * t + 1.0) / 6.0
+        w[3] = t2 * t / 6.0
+        d[0] = -0.5 * s * s
+        d[1] = 1.5 * t2 - 2.0 * t
+        d[2] = -1.5 * t2 + t + 0.5
+        d[3] = 0.5 * t2
+    u = 0.0
+    gx = 0.0
+    gy = 0.0
+    gz = 0.0
+    for a in range(4):
+        for b in range(4):
+            su = 0.0
+            sdz = 0.0
+            for c in range(4):
+                cv = coef[ix - 1 + a, iy - 1 + b, iz - 1 + c]
+                su += cv * wz[c]
+                sdz += cv * dz[c]
+            wab = wx[a] * wy[b]
+            u += wab * su
+            gx += dx[a] * wy[b] * su
+            gy += wx[a] * dy[b] * su
+            gz += wab * sdz
+    out[0] = gx * inv_h
+    out[1] = gy * inv_h
+    out[2] = gz * inv_h
+    return u
+
+
+@njit(cache=True, fastmath=True)
+def _harmonics_eval(r: np.ndarray, mu: float, rref: float, cc: np.ndarray, ss: np.ndarray,
+                    nmax: int, out: np.ndarray) -> float:
+    """M&G (2000) eqs. 3.29-3.33 truncated at degree nmax (<= cc.shape[0] - 1)."""
+    x, y, z = r[0], r[1], r[2]
+    r2 = x * x + y * y + z * z
+    rho = rref * rref / r2
+    x0 = x * rref / r2
+    y0 = y * rref / r2
+    z0 = z * rref / r2
+    nn = nmax + 2
+    v = np.empty((nn, nn))
+    w = np.empty((nn, nn))
+    v[0, 0] = rref / math.sqrt(r2)
+    w[0, 0] = 0.0
+    top = nmax + 1
+    for m in range(top + 1):
+        if m > 0:
+            v[m, m] = (2 * m - 1) * (x0 * v[m - 1, m - 1] - y0 * w[m - 1, m - 1])
+            w[m, m] = (2 * m - 1) * (x0 * w[m - 1, m - 1] + y0 * v[m - 1, m - 1])
+        if m + 1 <= top:
+            v[m + 1, m] = (2 * m + 1) * z0 * v[m, m]
+            w[m + 1, m] = (2 * m + 1) * z0 * w[m, m]
+        for n in range(m + 2, top + 1):
+            c1 = (2 * n - 1) / (n - m)
+            c2 = (n + m - 1) / (n - m)
+            v[n, m] = c1 * z0 * v[n - 1, m] - c2 * rho * v[n - 2, m]
+            w[n, m] = c1 * z0 * w[n - 1, m] - c2 * rho * w[n - 2, m]
+    ax = 0.0
+    ay = 0.0
+    az = 0.0
+    u = 0.0
+    for n in range(nmax + 1):
+        for m in range(n + 1):
+            c = cc[n, m]
+            s = ss[n, m]
+            u += c * v[n, m] + s * w[n, m]
+            if m == 0:
+                ax -= c * v[n + 1, 1]
+                ay -= c * w[n + 1, 1]
+            else:
+                fac = (n - m + 2) * (n - m + 1)
+                ax += 0.5 * ((-c * v[n + 1, m + 1] - s * w[n + 1, m + 1])
+                             + fac * (c * v[n + 1, m - 1] + s * w[n + 1, m - 1]))
+                ay += 0.5 * ((-c * w[n + 1, m + 1] + s * v[n + 1, m + 1])
+                             + fac * (-c * w[n + 1, m - 1] + s * v[n + 1, m - 1]))
+            az += (n - m + 1) * (-c * v[n + 1, m] - s * w[n + 1, m])
+    k = mu / (rref * rref)
+    out[0] = k * ax
+    out[1] = k * ay
+    out[2] = k * az
+    return mu / rref * u
+
+
+@njit(cache=True, fastmath=True)
+def _degree_for(r: float, r_brill: float, tol: float, nmax: int) -> int:
+    if r <= r_brill:
+        return nmax
+    n = int(math.ceil(math.log(tol) / math.log(r_brill / r)))
+    if n < 2:
+        n = 2
+    return min(n, nmax)
+
+
+@njit(cache=True, fastmath=True)
+def accel_potential_at(r: np.ndarray, data: tuple, out: np.ndarray) -> float:
+    """Acceleration (3,) [m/s^2] into ``out``; returns U [m^2/s^2] (module docstring)."""
+    coef, lo, inv_h, r_in, r_out, mu, rref, cc, ss, r_brill, tol, exact = data[:12]
+    rr = math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
+    if rr <= r_in:
+        if exact.shape[0] > 1:
+            ix = int(math.floor((r[0] - lo[0]) * inv_h))
+            iy = int(math.floor((r[1] - lo[1]) * inv_h))
+            iz = int(math.floor((r[2] - lo[2]) * inv_h))
+            if exact[ix, iy, iz]:
+                pdata = (data[12], data[13], data[14], data[15], data[16], data[17], data[18])
+                return _poly.accel_potential_at(r, pdata, out)
+        return _spline_eval(r, coef, lo, inv_h, out)
+    nmax = _degree_for(rr, r_brill, tol, cc.shape[0] - 1)
+    if rr >= r_out:
+        return _harmonics_eval(r, mu, rref, cc, ss, nmax, out)
+    ag = np.empty(3)
+    ug = _spline_eval(r, coef, lo, inv_h, ag)
+    uh = _harmonics_eval(r, mu, rref, cc, ss, nmax, out)
+    x = (rr - r_in) / (r_out - r_in)
+    s = x * x * x * (10.0 - 15.0 * x + 6.0 * x * x)
+    ds = 30.0 * x * x * (1.0 - x) * (1.0 - x) / (r_out - r_in)
+    k = (uh - ug) * ds / rr
+    for i in range(3):
+        out[i] = (1.0 - s) * ag[i] + s * out[i] + k * r[i]
+    return (1.0 - s) * ug + s * uh
+
+
+@njit(cache=True, fastmath=True)
+def accel_into(r: np.ndarray, data: tuple, out: np.ndarray) -> None:
+    """Acceleration (3,) [m/s^2] at body-fixed r (3,) [m] (kernel convention)."""
+    accel_potential_at(r, data, out)
+
+
+@njit(cache=True, fastmath=True)
+def potential_at(r: np.ndarray, data: tuple) -> float:
+    """Potential U [m^2/s^2] at body-fixed r (3,) [m] (kernel convention)."""
+    tmp = np.empty(3)
+    return accel_potential_at(r, data, tmp)
+
+
+@njit(cache=True, parallel=True)
+def accel_potential_batch(p: np.ndarray, data: tuple, a: np.ndarray, u: np.ndarray) -> None:
+    """Accelerations (N,3) and potentials (N,) at p (N,3), parallel over points."""
+    for k in prange(p.shape[0]):
+        u[k] = accel_potential_at(p[k], data, a[k])
+
+
+# ----------------------------------------------------------------------------------------------
+# Precomputation helpers
+# ----------------------------------------------------------------------------------------------
+
+
+@njit(cache=True, parallel=True)
+def polyhedron_nodes(p: np.ndarray, data: tuple, u: np.ndarray, omega: np.ndarray) -> None:
+    """Polyhedron potential u (N,) and solid-angle sum omega (N,) at nodes p (N,3)."""
+    for k in prange(p.shape[0]):
+        u[k], omega[k] = _poly.potential_omega_at(p[k], data)
+
+
+@njit(cache=True, parallel=True)
+def harmonics_nodes(p: np.ndarray, mu: float, rref: float, cc: np.ndarray, ss: np.ndarray,
+                    u: np.ndarray) -> None:
+    """Harmonic potential u (N,) at nodes p (N,3) outside the Brillouin sphere."""
+    nmax = cc.shape[0] - 1
+    for k in prange(p.shape[0]):
+        tmp = np.empty(3)
+        u[k] = _harmonics_eval(p[k], mu, rref, cc, ss, nmax, tmp)
+
+
+@njit(cache=True)
+def _tri_closest(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> float:
+    """Squared distance from p to triangle abc (Ericson 2005, Real-Time Collision Detection)."""
+    ab = b - a
+    ac = c - a
+    ap = p - a
+    d1 = ab @ ap
+    d2 = ac @ ap
+    if d1 <= 0.0 and d2 <= 0.0:
+        q = a
+    else:
+        bp = p - b
+        d3 = ab @ bp
+        d4 = ac @ bp
+        if d3 >= 0.0 and d4 <= d3:
+            q = b
+        else:
+            vc = d1 * d4 - d3 * d2
+            if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
+                q = a + (d1 / (d1 - d3)) * ab
+            else:
+                cp = p - c
+                d5 = ab @ cp
+                d6 = ac @ cp
+                if d6 >= 0.0 and d5 <= d6:
+                    q = c
+                else:
+                    vb = d5 * d2 - d1 * d6
+                    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
+                        q = a + (d2 / (d2 - d6)) * ac
+                    else:
+                        va = d3 * d6 - d5 * d4
+                        if va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
+                            q = b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b)
+                        else:
+                            den = 1.0 / (va + vb + vc)
+                            q = a + ab * (vb * den) + ac * (vc * den)
+    d = p - q
+    return d @ d
+
+
+@njit(cache=True, parallel=True)
+def nearest_facets(p: np.ndarray, cand: np.ndarray, verts: np.ndarray, faces: np.ndarray,
+                   dist: np.ndarray) -> None:
+    """Distances dist (N, K) from points p (N,3) to candidate facets cand (N, K)."""
+    for k in prange(p.shape[0]):
+        for j in range(cand.shape[1]):
+            f = cand[k, j]
+            dist[k, j] = math.sqrt(
+                _tri_closest(p[k], verts[faces[f, 0]], verts[faces[f, 1]], verts[faces[f, 2]])
+            )
+
+
+@njit(cache=True)
+def laplace_fill(u: np.ndarray, fixed: np.ndarray, iters: int, omega: float) -> None:
+    """Fill the free nodes of u (3D) with the discrete harmonic (7-point Laplace) interpolant
+    of the fixed nodes by successive over-relaxation (in place)."""
+    nx, ny, nz = u.shape
+    idx = np.argwhere(~fixed)
+    for _ in range(iters):
+        for q in range(idx.shape[0]):
+            i, j, k = idx[q, 0], idx[q, 1], idx[q, 2]
+            if i == 0 or j == 0 or k == 0 or i == nx - 1 or j == ny - 1 or k == nz - 1:
+                continue
+            avg = (u[i - 1, j, k] + u[i + 1, j, k] + u[i, j - 1, k] + u[i, j + 1, k]
+                   + u[i, j, k - 1] + u[i, j, k + 1]) / 6.0
+            u[i, j, k] += omega * (avg - u[i, j, k])

@@ -1,0 +1,326 @@
+"""Fast field model for Monte Carlo: a precomputed cubic B-spline potential grid near the body,
+blended into spherical harmonics further out. Cached on disk.
+
+Construction (see :mod:`ejecta.core.field_grid` for the evaluation):
+
+1. A cubic grid of spacing ``h`` covers the sphere ``r <= r_out`` plus a stencil margin.
+2. Node values of the potential: the exact polyhedron (Werner & Scheeres 1997) at nodes outside
+   the body with ``r < poly_radius``; the spherical-harmonic series (degree ``node_degree``) at
+   nodes beyond it (all outside the Brillouin sphere, where the series converges).
+3. Nodes *inside* the body within ``band`` of the surface hold the analytic continuation of the
+   exterior potential rather than the interior one: crossing facet k inward only changes the
+   branch of its solid angle w_k by 4 pi, so the exterior formula continued through facet k is
+   ``U_in + 2 pi G rho d_k^2`` (d_k the distance to facet k's plane); the grid uses
+   ``U_in + 2 pi G rho d^2`` with d the distance to the surface (the nearest facet), which is
+   continuous. This removes the kink of the field at the surface (its Laplacian jumps from 0 to
+   -4 pi G rho there) that would otherwise spoil the interpolation just outside. For a sphere it
+   matches the true continuation GM/r to second order in depth.
+4. Cubic B-spline prefilter (scipy.ndimage.spline_filter) gives the coefficients.
+
+Inside the body the model returns the smooth continuation of the *exterior* field, not the
+interior field: check :meth:`ejecta.body.Body.is_inside` (or use impact detection) and use the
+"polyhedron" model if the interior field is wanted.
+
+The error against the exact polyhedron is measured by :meth:`FastGravity.error_stats` and
+tested in tests/gravity/test_gravity_fast.py; figures in :mod:`ejecta.plotting.gravity`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ejecta.constants import G
+from ejecta.core import field_grid as _k
+from ejecta.core import harmonics as _h
+from ejecta.gravity.base import GravityModel, as_points, register_gravity_model
+from ejecta.gravity.polyhedron import polyhedron_kernel_data
+from ejecta.shape import Shape
+
+#: Bump when the precomputation changes, so stale caches are ignored.
+CACHE_VERSION = 1
+
+
+def cache_dir() -> Path:
+    """Directory of precomputed fields: ``$EJECTA_CACHE_DIR`` or ``~/.cache/ejecta``."""
+    return Path(os.environ.get("EJECTA_CACHE_DIR", Path.home() / ".cache" / "ejecta"))
+
+
+class FastGravity(GravityModel):
+    """Precomputed gravity for Monte Carlo near a small body (grid + harmonics).
+
+    Parameters
+    ----------
+    shape : Shape
+        Constant-density shape (body-fixed, centred).
+    density : float, optional
+        [kg/m^3]; default ``shape.density``.
+    spacing : float, optional
+        Grid spacing h [m]; default ``max_radius / 40`` (7.1 m for Bennu). The precomputation
+        cost grows as h^-3; the near-surface error roughly as h.
+    r_in, r_out : float
+        Grid-only inside ``r_in * max_radius``, harmonics-only beyond ``r_out * max_radius``,
+        blended between (defaults 1.35, 1.45).
+    degree : int
+        Harmonic degree used outside ``r_in`` (default 20; truncated adaptively with ``tol``).
+    node_degree : int
+        Harmonic degree used for grid nodes beyond ``poly_radius`` (default 30).
+    poly_radius : float
+        Grid nodes with r below ``poly_radius * max_radius`` use the exact polyhedron (1.25).
+    tol : float
+        Truncation: the harmonic series stops at the degree n where (R_B/r)^n < tol (1e-5).
+    exact_below : float
+        Altitude [m]: points closer than this to the surface (inside included) are evaluated
+        with the exact polyhedron (slower there; whole grid cells are flagged, so the exact
+        layer is up to ``exact_below + sqrt(3) h`` thick). Default 0: grid everywhere.
+    use_cache : bool
+        Read/write the precomputed grid under :func:`cache_dir` (default True). The key is a
+        hash of the mesh, density and all options.
+    progress : callable, optional
+        ``progress(done, total)`` during the polyhedron node evaluations.
+    """
+
+    name = "fast"
+
+    def __init__(
+        self,
+        shape: Shape,
+        density: float | None = None,
+        *,
+        spacing: float | None = None,
+        r_in: float = 1.35,
+        r_out: float = 1.45,
+        degree: int = 20,
+        node_degree: int = 30,
+        poly_radius: float = 1.25,
+        tol: float = 1e-5,
+        exact_below: float = 0.0,
+        use_cache: bool = True,
+        progress: Callable[[int, int], None] | None = None,
+    ) -> None:
+        rho = shape.density if density is None else float(density)
+        if not (math.isfinite(rho) and rho > 0):
+            raise ValueError(f"density must be positive [kg/m^3], got {density!r}")
+        rb = shape.max_radius
+        h = rb / 40.0 if spacing is None else float(spacing)
+        if not (math.isfinite(h) and rb / 400.0 <= h <= rb / 5.0):
+            raise ValueError(f"spacing must lie in [{rb / 400:.3g}, {rb / 5:.3g}] m, got {spacing!r}")
+        if not (1.05 <= poly_radius and poly_radius < r_in < r_out <= 3.0):
+            raise ValueError(
+                "need 1.05 <= poly_radius < r_in < r_out <= 3 (multiples of the Brillouin radius),"
+                f" got poly_radius={poly_radius}, r_in={r_in}, r_out={r_out}"
+            )
+        for nm, d in (("degree", degree), ("node_degree", node_degree)):
+            if not (isinstance(d, int) and 2 <= d <= 60):
+                raise ValueError(f"{nm} must be an int in [2, 60], got {d!r}")
+        if not (0 < tol < 1e-2):
+            raise ValueError(f"tol must lie in (0, 1e-2), got {tol!r}")
+        if not (math.isfinite(exact_below) and 0.0 <= exact_below <= rb):
+            raise ValueError(f"exact_below must lie in [0, {rb:.1f}] m, got {exact_below!r}")
+        self.shape = shape
+        self.density = rho
+        self.mu = G * rho * shape.volume
+        self.spacing = h
+        self.options = {
+            "spacing": h,
+            "r_in": r_in,
+            "r_out": r_out,
+            "degree": degree,
+            "node_degree": node_degree,
+            "poly_radius": poly_radius,
+            "tol": tol,
+            "exact_below": float(exact_below),
+        }
+        key = hashlib.sha256(
+            json.dumps(
+                {"mesh": shape.mesh_hash(), "density": rho, "v": CACHE_VERSION, **self.options},
+                sort_keys=True,
+            ).encode()
+        ).hexdigest()[:24]
+        self.cache_path = cache_dir() / f"fast_gravity_{key}.npz"
+        self.precompute_seconds = 0.0
+        self.from_cache = False
+        rref = shape.radius_vol_eq
+        if use_cache and self.cache_path.is_file():
+            z = np.load(self.cache_path)
+            coef, lo, cc, ss, exact = z["coef"], z["lo"], z["C"], z["S"], z["exact"]
+            self.from_cache = True
+            self.precompute_seconds = float(z["seconds"])
+        else:
+            t0 = time.perf_counter()
+            coef, lo, cc, ss, exact = self._precompute(progress)
+            self.precompute_seconds = time.perf_counter() - t0
+            if use_cache:
+                self.cache_path.parent.mkdir(parents=True, exist_ok=True)
+                tmp = self.cache_path.with_suffix(f".tmp{os.getpid()}.npz")
+                np.savez(
+                    tmp, coef=coef, lo=lo, C=cc, S=ss, exact=exact, seconds=self.precompute_seconds
+                )
+                os.replace(tmp, self.cache_path)
+        self.r_in = r_in * rb
+        self.r_out = r_out * rb
+        self.kernel = _k.accel_into
+        self.potential_kernel = _k.potential_at
+        self.kernel_data = (
+            np.ascontiguousarray(coef),
+            np.ascontiguousarray(lo, dtype=np.float64),
+            1.0 / h,
+            self.r_in,
+            self.r_out,
+            self.mu,
+            rref,
+            np.ascontiguousarray(cc),
+            np.ascontiguousarray(ss),
+            rb,
+            float(tol),
+            np.ascontiguousarray(exact, dtype=np.uint8),
+            *polyhedron_kernel_data(shape, rho),
+        )
+
+    # -- precomputation ----------------------------------------------------------------------
+
+    def _precompute(
+        self, progress: Callable[[int, int], None] | None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        from scipy.ndimage import label, spline_filter
+        from scipy.spatial import cKDTree
+
+        o = self.options
+        shape, h, rho = self.shape, self.spacing, self.density
+        rb = shape.max_radius
+        rref = shape.radius_vol_eq
+        # Harmonic coefficients: one set at node_degree; the evaluation uses its first `degree`.
+        c_node, s_node = _h.polyhedron_coefficients(
+            shape.vertices, shape.faces, o["node_degree"], rref
+        )
+        d = o["degree"]
+        cc = np.ascontiguousarray(c_node[: d + 1, : d + 1])
+        ss = np.ascontiguousarray(s_node[: d + 1, : d + 1])
+        half = o["r_out"] * rb + 4.0 * h
+        n = int(math.ceil(2.0 * half / h)) + 1
+        lo = np.full(3, -0.5 * (n - 1) * h)
+        ax = lo[0] + h * np.arange(n)
+        gx, gy, gz = np.meshgrid(ax, ax, ax, indexing="ij")
+        pts = np.stack([gx.ravel(), gy.ravel(), gz.ravel()], axis=1)
+        r = np.linalg.norm(pts, axis=1)
+        u = np.zeros(len(pts))
+        # Distance to the surface for nodes that can be near it.
+        band = 3.0 * h
+        cand_mask = r < rb + band
+        tree = cKDTree(shape.facet_centers)
+        kq = 16
+        _, cand = tree.query(pts[cand_mask], k=kq)
+        cand = np.ascontiguousarray(cand, dtype=np.int64)
+        dist = np.empty(cand.shape)
+        _k.nearest_facets(np.ascontiguousarray(pts[cand_mask]), cand, shape.vertices, shape.faces,
+                          dist)
+        dmin = np.full(len(pts), np.inf)
+        dmin[cand_mask] = dist.min(axis=1)
+        near = dmin < band
+        # Flood fill: non-near nodes connected to the grid corner are outside.
+        lab, _ = label(~near.reshape(n, n, n))
+        outside_far = (lab == lab[0, 0, 0]).ravel() & ~near
+        deep = ~near & ~outside_far
+        # Interior nodes (deep ones included) get the continued exterior potential: a smooth
+        # extension is what keeps the B-spline accurate just outside the surface.
+        poly_mask = near | deep | (outside_far & (r < o["poly_radius"] * rb))
+        harm_mask = outside_far & ~poly_mask
+        # Exact polyhedron at near and inner exterior nodes.
+        pdata = polyhedron_kernel_data(shape, rho)
+        idx = np.flatnonzero(poly_mask)
+        omega = np.empty(len(idx))
+        up = np.empty(len(idx))
+        chunk = 20000
+        for s0 in range(0, len(idx), chunk):
+            sl = slice(s0, s0 + chunk)
+            q = np.ascontiguousarray(pts[idx[sl]])
+            _k.polyhedron_nodes(q, pdata, up[sl], omega[sl])
+            if progress is not None:
+                progress(min(s0 + chunk, len(idx)), len(idx))
+        u[idx] = up
+        inside = np.zeros(len(pts), dtype=bool)
+        inside[idx] = omega > 2.0 * np.pi
+        inside |= deep
+        # Continuation of the exterior potential at near interior nodes (see module docstring).
+        cidx = np.flatnonzero(inside)
+        if len(cidx):
+            sel = np.searchsorted(np.flatnonzero(cand_mask), cidx)
+            dd = dist[sel].min(axis=1)
+            # Third-order term of the continuation for a locally spherical surface of radius
+            # R_loc = r + d (exact expansion of GM/r - U_in for a sphere: 4/3 pi G rho d^3/R).
+            r_loc = r[cidx] + dd
+            u[cidx] += math.pi * G * rho * (2.0 * dd**2 + (4.0 / 3.0) * dd**3 / r_loc)
+        # Harmonics at the outer nodes (all beyond poly_radius > Brillouin radius).
+        hidx = np.flatnonzero(harm_mask)
+        uh = np.empty(len(hidx))
+        _k.harmonics_nodes(np.ascontiguousarray(pts[hidx]), self.mu, rref, c_node, s_node, uh)
+        u[hidx] = uh
+        ug = u.reshape(n, n, n)
+        self.node_counts = {
+            "polyhedron": int(poly_mask.sum()),
+            "harmonics": int(harm_mask.sum()),
+            "continued": len(cidx),
+            "total": n**3,
+        }
+        coef = spline_filter(ug, order=3, mode="mirror")
+        if o["exact_below"] > 0.0:
+            # A point within exact_below of the surface has a cell corner within
+            # exact_below + sqrt(3) h of it.
+            dn = (dmin < o["exact_below"] + math.sqrt(3.0) * h).reshape(n, n, n)
+            exact = np.zeros((n - 1, n - 1, n - 1), dtype=np.uint8)
+            for a in (0, 1):
+                for b in (0, 1):
+                    for c in (0, 1):
+                        exact |= dn[a : n - 1 + a, b : n - 1 + b, c : n - 1 + c]
+            self.node_counts["exact_cells"] = int(exact.sum())
+        else:
+            exact = np.zeros((1, 1, 1), dtype=np.uint8)
+        return coef, lo, cc, ss, exact
+
+    # -- evaluation ----------------------------------------------------------------------------
+
+    def acceleration_potential(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(a (N,3) [m/s^2], U (N,) [m^2/s^2])`` at body-fixed points [m]."""
+        p = as_points(points)
+        a = np.empty_like(p)
+        u = np.empty(len(p))
+        _k.accel_potential_batch(p, self.kernel_data, a, u)
+        return a, u
+
+    def acceleration(self, points: np.ndarray) -> np.ndarray:
+        """Accelerations (N, 3) [m/s^2] at (N, 3) body-fixed points [m].
+
+        Inside the body this is the continued exterior field (see the module docstring).
+        """
+        return self.acceleration_potential(points)[0]
+
+    def potential(self, points: np.ndarray) -> np.ndarray:
+        """Potential U (N,) [m^2/s^2] at (N, 3) body-fixed points [m]."""
+        return self.acceleration_potential(points)[1]
+
+    def error_stats(self, points: np.ndarray, reference: GravityModel) -> dict[str, Any]:
+        """Relative acceleration error |a - a_ref| / |a_ref| at points against a reference."""
+        a = self.acceleration(points)
+        a0 = reference.acceleration(points)
+        rel = np.linalg.norm(a - a0, axis=1) / np.linalg.norm(a0, axis=1)
+        return {"max": float(rel.max()), "median": float(np.median(rel)),
+                "p99": float(np.quantile(rel, 0.99)), "rel": rel}
+
+    def __repr__(self) -> str:
+        return (
+            f"FastGravity(h={self.spacing:.3g} m, grid r<{self.r_in:.1f} m, harmonics "
+            f"r>{self.r_out:.1f} m, mu={self.mu:.6g})"
+        )
+
+
+@register_gravity_model("fast")
+def _make_fast(body: Any, **options: Any) -> FastGravity:
+    return FastGravity(body.shape, **options)

@@ -1,0 +1,250 @@
+"""Figures of the grappler room: success maps, capture sequences, time histories, animation.
+
+Images of the sequence use MuJoCo's offscreen renderer when an OpenGL backend works (EGL or
+OSMesa, chosen with ``MUJOCO_GL``); on a headless machine without one they fall back to a
+matplotlib 3D drawing of the same MuJoCo state (links as capsule axes, the rock as its hull
+points or ellipsoid, the bus face as a square), in the bus frame.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+STATE_NAMES = ("approach", "deploy", "close", "hold", "check", "captured", "failed")
+
+
+def success_map(
+    df: pd.DataFrame,
+    x: str = "offset_m",
+    y: str = "spin_rad_s",
+    facet: str = "diameter_m",
+    title: str = "capture envelope",
+) -> Figure:
+    """Capture fraction over two swept variables, one panel per value of ``facet``.
+
+    Parameters
+    ----------
+    df : DataFrame
+        A sweep table (``ejecta.grappler.envelope.sweep``) with a boolean ``captured`` column.
+    x, y : str
+        Columns on the axes (offset in m is shown in mm).
+    facet : str
+        Column giving one panel per value (averaged over every other column).
+    """
+    values = sorted(df[facet].unique()) if facet in df else [None]
+    fig, axes = plt.subplots(
+        1, len(values), figsize=(4.2 * len(values), 3.6), squeeze=False, constrained_layout=True
+    )
+    im = None
+    for ax, v in zip(axes[0], values, strict=True):
+        sub = df if v is None else df[df[facet] == v]
+        piv = sub.pivot_table(index=y, columns=x, values="captured", aggfunc="mean")
+        xs = piv.columns.to_numpy(float)
+        ys = piv.index.to_numpy(float)
+        xscale = 1000.0 if x == "offset_m" else 1.0
+        im = ax.imshow(
+            piv.to_numpy(float),
+            origin="lower",
+            aspect="auto",
+            vmin=0.0,
+            vmax=1.0,
+            cmap="RdYlGn",
+            extent=_extent(xs * xscale, ys),
+        )
+        ax.set_xlabel("lateral offset [mm]" if x == "offset_m" else x)
+        ax.set_ylabel(y.replace("_", " "))
+        if v is not None:
+            ax.set_title(f"{facet} = {v:g}")
+    if im is not None:
+        fig.colorbar(im, ax=axes[0].tolist(), label="capture fraction")
+    fig.suptitle(title)
+    return fig
+
+
+def _extent(xs: np.ndarray, ys: np.ndarray) -> tuple[float, float, float, float]:
+    def edges(a: np.ndarray) -> tuple[float, float]:
+        if a.size == 1:
+            return float(a[0]) - 0.5, float(a[0]) + 0.5
+        d = np.diff(a)
+        return float(a[0] - d[0] / 2), float(a[-1] + d[-1] / 2)
+
+    x0, x1 = edges(xs)
+    y0, y1 = edges(ys)
+    return x0, x1, y0, y1
+
+
+def _frame_geometry(gm: Any, d: mujoco.MjData) -> dict[str, np.ndarray]:
+    """Link segments, rock points and bus face corners in the bus frame [m]."""
+    r_bus = d.xmat[gm.bus_body].reshape(3, 3)
+    o = d.xpos[gm.bus_body]
+    lb = gm.link_bodies.ravel()
+    length = gm.scenario.arms.link_length
+    starts = d.xpos[lb]
+    ends = starts + length * d.xmat[lb].reshape(-1, 3, 3)[:, :, 0]
+    seg = np.stack([(starts - o) @ r_bus, (ends - o) @ r_bus], axis=1)
+    rr = d.xmat[gm.rock_body].reshape(3, 3)
+    if gm.rock.vertices is not None:
+        local = gm.rock.vertices
+    else:
+        u = np.random.default_rng(0).normal(size=(300, 3))
+        u /= np.linalg.norm(u, axis=1, keepdims=True)
+        local = u * gm.rock.semi_axes
+    # The rock body frame is where the mesh/ellipsoid is defined.
+    rock_pts = ((d.xpos[gm.rock_body] + local @ rr.T) - o) @ r_bus
+    bx, by, _ = (0.5 * s for s in gm.scenario.bus.size)
+    face = np.array([[bx, by, 0], [-bx, by, 0], [-bx, -by, 0], [bx, -by, 0], [bx, by, 0]])
+    return {"segments": seg, "rock": rock_pts, "face": face}
+
+
+def _draw_state(ax: Any, gm: Any, d: mujoco.MjData, title: str) -> None:
+    g = _frame_geometry(gm, d)
+    ax.plot(g["face"][:, 0], g["face"][:, 1], g["face"][:, 2], color="0.3")
+    na, nl = gm.shape
+    colors = plt.cm.viridis(np.linspace(0, 0.9, na))
+    for j, s in enumerate(g["segments"]):
+        ax.plot(s[:, 0], s[:, 1], s[:, 2], color=colors[j // nl], lw=3)
+    rp = g["rock"]
+    ax.scatter(rp[:, 0], rp[:, 1], rp[:, 2], s=4, color="saddlebrown", alpha=0.6)
+    lim = gm.scenario.arms.base_radius + 0.6 * nl * gm.scenario.arms.link_length
+    ax.set_xlim(-lim, lim)
+    ax.set_ylim(-lim, lim)
+    ax.set_zlim(-0.2 * lim, 1.8 * lim)
+    ax.set_box_aspect((1, 1, 1))
+    ax.set_title(title, fontsize=9)
+    ax.set_xticks([])
+    ax.set_yticks([])
+    ax.set_zticks([])
+
+
+def _state_at(gm: Any, qpos: np.ndarray, d: mujoco.MjData | None = None) -> mujoco.MjData:
+    d = d if d is not None else mujoco.MjData(gm.model)
+    d.qpos[:] = qpos
+    mujoco.mj_kinematics(gm.model, d)
+    return d
+
+
+def sequence_figure(gm: Any, log: dict[str, np.ndarray], n_frames: int = 6) -> Figure:
+    """Snapshots of the capture sequence (matplotlib 3D, bus frame)."""
+    qpos = log["qpos"]
+    t = log["qpos_t"]
+    idx = np.linspace(0, len(qpos) - 1, n_frames).round().astype(int)
+    fig = plt.figure(figsize=(3.0 * n_frames, 3.4), constrained_layout=True)
+    d = mujoco.MjData(gm.model)
+    for j, i in enumerate(idx):
+        ax = fig.add_subplot(1, n_frames, j + 1, projection="3d")
+        _draw_state(ax, gm, _state_at(gm, qpos[i], d), f"t = {t[i]:.2f} s")
+    fig.suptitle(f"capture sequence ({gm.scenario.controller.strategy})")
+    return fig
+
+
+def render_frames(gm: Any, log: dict[str, np.ndarray], n_frames: int = 6) -> list[np.ndarray]:
+    """RGB images of the sequence from MuJoCo's offscreen renderer; [] if no GL backend works."""
+    try:
+        renderer = mujoco.Renderer(gm.model, 360, 480)
+    except Exception:  # noqa: BLE001 - any GL failure means: no renderer here
+        return []
+    frames = []
+    try:
+        qpos = log["qpos"]
+        d = mujoco.MjData(gm.model)
+        for i in np.linspace(0, len(qpos) - 1, n_frames).round().astype(int):
+            d.qpos[:] = qpos[i]
+            mujoco.mj_forward(gm.model, d)
+            cam = mujoco.MjvCamera()
+            cam.lookat[:] = d.xpos[gm.bus_body] + np.array([0.0, 0.0, 0.05])
+            cam.distance = 0.45
+            cam.azimuth = 60.0
+            cam.elevation = -20.0
+            renderer.update_scene(d, camera=cam)
+            frames.append(renderer.render().copy())
+    except Exception:  # noqa: BLE001
+        return []
+    finally:
+        renderer.close()
+    return frames
+
+
+def time_history_figure(log: dict[str, np.ndarray]) -> Figure:
+    """Contact force on the rock, drive torques, relative rate and state against time."""
+    t = log["t"]
+    fig, axes = plt.subplots(4, 1, figsize=(7, 8), sharex=True, constrained_layout=True)
+    axes[0].plot(t, log["force_total"], label="total")
+    axes[0].plot(t, log["force_max"], label="largest contact", lw=0.8)
+    axes[0].set_ylabel("force on rock [N]")
+    axes[0].legend(fontsize=8)
+    axes[1].plot(t, log["tau"], lw=0.6)
+    axes[1].set_ylabel("drive torque [N m]")
+    axes[2].semilogy(t, np.maximum(log["rate_rel"], 1e-6))
+    axes[2].set_ylabel("relative rate [rad/s]")
+    axes[3].plot(t, log["state"], drawstyle="steps-post")
+    axes[3].set_yticks(range(len(STATE_NAMES)), STATE_NAMES, fontsize=8)
+    axes[3].set_xlabel("time [s]")
+    return fig
+
+
+def write_animation(
+    gm: Any, log: dict[str, np.ndarray], path: str | Path, fps: int = 10, max_frames: int = 60
+) -> Path:
+    """Short GIF of the capture (matplotlib 3D frames, PillowWriter)."""
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    path = Path(path)
+    qpos = log["qpos"]
+    t = log["qpos_t"]
+    idx = np.linspace(0, len(qpos) - 1, min(max_frames, len(qpos))).round().astype(int)
+    fig = plt.figure(figsize=(4, 4))
+    ax = fig.add_subplot(projection="3d")
+    d = mujoco.MjData(gm.model)
+
+    def draw(j: int) -> list[Any]:
+        ax.clear()
+        _draw_state(ax, gm, _state_at(gm, qpos[idx[j]], d), f"t = {t[idx[j]]:.2f} s")
+        return []
+
+    anim = FuncAnimation(fig, draw, frames=len(idx), blit=False)
+    anim.save(path, writer=PillowWriter(fps=fps))
+    plt.close(fig)
+    return path
+
+
+def save_capture_figures(
+    gm: Any, log: dict[str, np.ndarray], out: str | Path, animation: bool = False
+) -> list[Path]:
+    """Write the sequence images, the time history and optionally the GIF; return the paths."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    files = []
+    frames = render_frames(gm, log)
+    if frames:
+        fig, axes = plt.subplots(1, len(frames), figsize=(3 * len(frames), 2.6))
+        for ax, im in zip(np.atleast_1d(axes), frames, strict=True):
+            ax.imshow(im)
+            ax.axis("off")
+        p = out / "sequence_render.png"
+        fig.savefig(p, dpi=110)
+        plt.close(fig)
+        files.append(p)
+    fig = sequence_figure(gm, log)
+    p = out / "sequence.png"
+    fig.savefig(p, dpi=110)
+    plt.close(fig)
+    files.append(p)
+    fig = time_history_figure(log)
+    p = out / "time_history.png"
+    fig.savefig(p, dpi=110)
+    plt.close(fig)
+    files.append(p)
+    if animation:
+        files.append(write_animation(gm, log, out / "capture.gif"))
+    return files

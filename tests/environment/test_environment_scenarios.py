@@ -1,0 +1,91 @@
+"""Every environment scenario and both CLI commands, end to end at small size."""
+
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from typer.testing import CliRunner
+
+from ejecta.cli import app
+from ejecta.config import ConfigError
+from ejecta.environment import load_scenario, run_and_write
+from ejecta.results import read_manifest
+
+REPO = Path(__file__).resolve().parents[2]
+SCENARIOS = sorted((REPO / "scenarios").glob("environment_*.toml"))
+REQUIRED = [
+    "launch_time_s",
+    "lat_deg",
+    "lon_deg",
+    "local_solar_time_h",
+    "speed_rel_m_s",
+    "diameter_m",
+    "outcome",
+    "flight_time_s",
+    "land_lat_deg",
+    "observed",
+]
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
+def test_scenario_runs_small(path, tmp_path):
+    sc = load_scenario(path)
+    dyn = sc.dynamics or None
+    small = sc.model_copy(update={"days": 0.25, "workers": 1})
+    if dyn is not None:
+        small.dynamics = dyn.model_copy(update={"t_max_s": 6 * 3600.0})
+    s = run_and_write(small, tmp_path, figures=False)
+    t = pd.read_parquet(tmp_path / "particles.parquet")
+    assert set(REQUIRED) <= set(t.columns)
+    assert s["n"] == len(t)
+    assert read_manifest(tmp_path)["preset"] == sc.preset
+
+
+def test_bad_scenario_key_is_named(tmp_path):
+    p = tmp_path / "bad.toml"
+    p.write_text("[environment]\npreset = 'paper'\n[environment.dynamics]\nsrpp = true\n")
+    with pytest.raises(ConfigError, match="dynamics.srpp"):
+        load_scenario(p)
+
+
+def test_cli_run_acceptance_interface(tmp_path):
+    out = tmp_path / "run"
+    r = CliRunner().invoke(
+        app,
+        [
+            "environment",
+            "run",
+            "--preset",
+            "paper",
+            "--days",
+            "0.3",
+            "--seed",
+            "2",
+            "--out",
+            str(out),
+        ],
+    )
+    assert r.exit_code == 0, r.output
+    t = pd.read_parquet(out / "particles.parquet")
+    assert set(REQUIRED) <= set(t.columns)
+    assert set(t["outcome"]) <= {"reimpact", "orbit", "escape"}
+    assert t["observed"].dtype == bool
+    m = read_manifest(out)
+    assert m["seed"] == 2 and m["preset"] == "paper"
+    for f in (
+        "launch_statistics.png",
+        "outcomes.png",
+        "landing_latitudes.png",
+        "trajectories.html",
+    ):
+        assert (out / f).is_file()
+
+
+def test_cli_demo(tmp_path):
+    out = tmp_path / "demo"
+    r = CliRunner().invoke(
+        app, ["environment", "demo", "--out", str(out), "--n", "15", "--hours", "3"]
+    )
+    assert r.exit_code == 0, r.output
+    t = pd.read_parquet(out / "particles.parquet")
+    assert len(t) > 0 and (out / "demo.png").is_file() and (out / "manifest.json").is_file()

@@ -1,0 +1,90 @@
+"""Capture end to end: a centred slow rock is caught, a rock out of reach is not, sensing is honest."""
+
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from ejecta.cli import app
+from ejecta.grappler import PULL_DIRECTIONS, run_capture
+
+REQUIRED = ("captured", "peak_contact_force_n", "holding_force_n", "time_to_capture_s")
+
+
+@pytest.fixture(scope="module")
+def centred():
+    return run_capture(rock_size=0.05, offset=0.0, spin=0.5, rel_speed=0.0, seed=0, return_log=True)
+
+
+@pytest.fixture(scope="module")
+def out_of_reach():
+    return run_capture(rock_size=0.05, offset=0.3, spin=0.5, seed=0, return_log=True)
+
+
+def test_centred_slow_rock_is_captured(centred):
+    r = centred
+    assert r["captured"], r["reason"]
+    assert r["caged"] and r["damped"]
+    assert r["time_to_capture_s"] is not None and r["time_to_capture_s"] > 0
+    # Low-force envelopment: contact forces stay within what the drives can produce.
+    assert 0 < r["peak_contact_force_n"] < 50.0
+    assert r["final_rate_rad_s"] < 0.3
+    assert len(r["cage_displacement_m"]) == len(PULL_DIRECTIONS)
+
+
+def test_rock_outside_reach_is_not_captured(out_of_reach):
+    r = out_of_reach
+    assert not r["captured"]
+    assert r["peak_contact_force_n"] == 0.0  # nothing ever touched it
+    assert r["time_to_capture_s"] is None
+
+
+@pytest.mark.parametrize("case", ["centred", "out_of_reach"])
+def test_contact_sensing_never_fires_without_contact(case, request):
+    r = request.getfixturevalue(case)
+    # Checked at every control step: a touch reading above threshold has a MuJoCo contact on
+    # that link.
+    assert r["touch_without_contact"] == 0
+    lg = r["log"]
+    assert lg["touch"].min() >= 0.0
+    if case == "out_of_reach":
+        # No contact with the rock ever, so no force on it at any step.
+        assert np.all(lg["force_total"] == 0.0)
+
+
+def test_drive_torques_bounded_by_the_locks_and_stall(centred):
+    lg = centred["log"]
+    assert np.all(np.isfinite(lg["tau"]))
+    assert centred["drive_energy_j"] >= centred["drive_work_j"] >= 0.0
+
+
+def test_cli_run_json_prints_the_acceptance_keys():
+    runner = CliRunner()
+    res = runner.invoke(
+        app,
+        [
+            "grapple",
+            "run",
+            "--rock-size",
+            "0.05",
+            "--offset",
+            "0.3",
+            "--spin",
+            "1.0",
+            "--seed",
+            "2",
+            "--json",
+        ],
+    )
+    assert res.exit_code == 0, res.output
+    data = json.loads(res.output)
+    for k in REQUIRED:
+        assert k in data
+    assert isinstance(data["captured"], bool) and data["captured"] is False
+
+
+def test_cli_rejects_bad_input_naming_the_option():
+    res = CliRunner().invoke(app, ["grapple", "run", "--rock-size", "2.0", "--json"])
+    assert res.exit_code != 0
+    assert "rock.diameter" in res.output

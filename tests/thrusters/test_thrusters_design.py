@@ -1,0 +1,67 @@
+"""Design search: short runs only (the long searches live in benchmarks/bench_thrusters.py)."""
+
+import numpy as np
+import pytest
+
+from ejecta.thrusters import check, design_layout
+from ejecta.thrusters.design import _LayoutProblem, decode, fitness
+
+
+def test_decode_respects_plume_constraint_and_sphere():
+    rng = np.random.default_rng(0)
+    prob = _LayoutProblem(9, 0.1, 10.0, "worst_failure")
+    x = prob.xl + rng.random((50, prob.n_var)) * (prob.xu - prob.xl)
+    pos, u = decode(x, 9, 0.1, 10.0)
+    np.testing.assert_allclose(np.linalg.norm(pos, axis=-1), 0.1)
+    np.testing.assert_allclose(np.linalg.norm(u, axis=-1), 1.0)
+    # Exhaust (-u) leaves the sphere at least 10 deg above the tangent plane.
+    clearance = np.degrees(np.arcsin(np.einsum("pij,pij->pi", -u, pos / 0.1)))
+    assert clearance.min() >= 10.0 - 1e-9
+
+
+def test_fitness_graded_and_exact():
+    rng = np.random.default_rng(1)
+    prob = _LayoutProblem(9, 0.1, 0.0, "worst_failure")
+    x = prob.xl + rng.random((200, prob.n_var)) * (prob.xu - prob.xl)
+    f, r = fitness(x, 9, 0.1)
+    assert np.all((f > 0) == (r > 0))
+    assert np.all(f[r > 0] == r[r > 0])
+    assert np.all(f[r == 0] <= 0)
+
+
+def test_short_search_is_reproducible_and_reported_exactly():
+    kw = {
+        "restarts": 1,
+        "candidates": 1,
+        "pop_size": 40,
+        "max_gen": 60,
+        "extra_gen": 2,
+        "slp_iter": 15,
+    }
+    a = design_layout(9, seed=3, **kw)
+    b = design_layout(9, seed=3, **kw)
+    np.testing.assert_allclose(a.layout.positions, b.layout.positions)
+    rep = check(a.layout, lp_details=False)
+    assert rep["worst_failure_radius"] == pytest.approx(a.radius, abs=1e-10)
+    assert rep["fault_tolerant"] == a.feasible
+    assert rep["plume_ok"]
+
+
+def test_slp_improves_a_feasible_layout():
+    res = design_layout(
+        10, seed=1, restarts=1, candidates=1, pop_size=40, max_gen=80, extra_gen=1, slp_iter=0
+    )
+    if not res.feasible:
+        pytest.skip("the short GA found no feasible 10-thruster layout at this seed")
+    # Same seed, same GA individual, then polished: SLP only accepts improving steps.
+    res2 = design_layout(
+        10, seed=1, restarts=1, candidates=1, pop_size=40, max_gen=80, extra_gen=1, slp_iter=20
+    )
+    assert res2.radius >= res.radius
+
+
+def test_bad_arguments():
+    with pytest.raises(ValueError, match="n must be >= 7"):
+        design_layout(6)
+    with pytest.raises(ValueError, match="objective"):
+        design_layout(9, objective="max")
