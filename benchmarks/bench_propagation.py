@@ -158,7 +158,8 @@ def main():
     )
     print(
         f"scipy's position at our impact times: |radial gap to the surface| median "
-        f"{np.median(np.abs(gap)):.2e} m, max {np.max(np.abs(gap)):.2e} m over {int(hit.sum())} impacts"
+        f"{np.median(np.abs(gap)):.2e} m, max {np.max(np.abs(gap)):.2e} m "
+        f"over {int(hit.sum())} impacts"
     )
     out = {
         "benchmark": "propagation",

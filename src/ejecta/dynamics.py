@@ -161,7 +161,9 @@ class PropagationResult:
 # ----------------------------------------------------------------------------------------------
 # Cached integrators per gravity kernel (see ejecta.core.integrators: the template mechanism)
 
-_TEMPLATE_LINE = "from ejecta.core.point_mass import accel_into as _gravity_accel  # GRAVITY-KERNEL-LINE"
+_TEMPLATE_LINE = (
+    "from ejecta.core.point_mass import accel_into as _gravity_accel  # GRAVITY-KERNEL-LINE"
+)
 _INTEGRATORS: dict[int, ModuleType] = {}
 _LOCK = threading.Lock()
 
@@ -420,7 +422,7 @@ def propagate_batch(
     max_steps: int = 1_000_000,
     threads: int | None = None,
 ) -> PropagationResult:
-    """Propagate many particles to impact, escape or ``t_max`` (numba DOP853, prange over particles).
+    """Propagate many particles to impact, escape or ``t_max`` (numba DOP853, prange).
 
     Parameters
     ----------
@@ -485,7 +487,9 @@ def propagate_batch(
     tmax = _per_particle("t_max", t_max, n)
     if np.any(tmax <= t0a):
         bad = np.flatnonzero(tmax <= t0a)[:5]
-        raise ValueError(f"t_max must be > t0 for every particle; violated at indices {bad.tolist()}")
+        raise ValueError(
+            f"t_max must be > t0 for every particle; violated at indices {bad.tolist()}"
+        )
     if not (1e-14 < rtol <= 1e-3):
         raise ValueError(f"rtol must lie in (1e-14, 1e-3], got {rtol}")
     if frame not in ("inertial", "rotating"):
@@ -654,7 +658,9 @@ def propagate(
     r = np.asarray(r0_N, dtype=np.float64).reshape(-1)
     v = np.asarray(v0_N, dtype=np.float64).reshape(-1)
     if r.shape != (3,) or v.shape != (3,):
-        raise ValueError(f"r0_N and v0_N must have shape (3,), got {np.shape(r0_N)}, {np.shape(v0_N)}")
+        raise ValueError(
+            f"r0_N and v0_N must have shape (3,), got {np.shape(r0_N)}, {np.shape(v0_N)}"
+        )
     tt = np.atleast_1d(np.asarray(times, dtype=np.float64))
     if tt.ndim != 1 or tt.size == 0:
         raise ValueError("times must be a non-empty 1-D array [s]")
@@ -668,7 +674,14 @@ def propagate(
         options.setdefault("surface", False)
         options.setdefault("escape_radius", np.inf)
     res = propagate_batch(
-        body, r[None], v[None], t_stop, gravity=gravity, t0=start, rtol=rtol, output_times=tt,
+        body,
+        r[None],
+        v[None],
+        t_stop,
+        gravity=gravity,
+        t0=start,
+        rtol=rtol,
+        output_times=tt,
         **options,
     )
     if res.outcome[0] != Outcome.TIMEOUT:
@@ -681,7 +694,9 @@ def propagate(
     return res.states[0].copy()
 
 
-def jacobi_constant(gravity_model: Any, r_B: np.ndarray, v_B: np.ndarray, spin_rate: float) -> np.ndarray:
+def jacobi_constant(
+    gravity_model: Any, r_B: np.ndarray, v_B: np.ndarray, spin_rate: float
+) -> np.ndarray:
     """Jacobi integral J = |v_B|^2 / 2 - w^2 (x^2 + y^2) / 2 - U(r_B) [m^2/s^2] (uniform spin).
 
     Conserved in the rotating frame for any time-invariant body-fixed field (Scheeres 2012,
@@ -690,7 +705,9 @@ def jacobi_constant(gravity_model: Any, r_B: np.ndarray, v_B: np.ndarray, spin_r
     r = np.atleast_2d(np.asarray(r_B, dtype=np.float64))
     v = np.atleast_2d(np.asarray(v_B, dtype=np.float64))
     u = np.asarray(gravity_model.potential(r), dtype=np.float64)
-    return 0.5 * np.einsum("ij,ij->i", v, v) - 0.5 * spin_rate**2 * (r[:, 0] ** 2 + r[:, 1] ** 2) - u
+    return (
+        0.5 * np.einsum("ij,ij->i", v, v) - 0.5 * spin_rate**2 * (r[:, 0] ** 2 + r[:, 1] ** 2) - u
+    )
 
 
 def eom(

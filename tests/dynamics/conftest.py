@@ -28,7 +28,7 @@ def icosphere(radius: float, level: int) -> tuple[np.ndarray, np.ndarray]:
     for _ in range(level):
         cache: dict = {}
 
-        def mid(a: int, b: int) -> int:
+        def mid(a: int, b: int, cache: dict = cache) -> int:
             key = (min(a, b), max(a, b))
             if key not in cache:
                 m = verts[a] + verts[b]

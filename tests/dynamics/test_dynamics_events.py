@@ -79,7 +79,9 @@ def test_zero_relative_speed_on_surface_lands_immediately(sphere_body):
     np.testing.assert_allclose(res.r_end_B[:, 0], c[:, 0], atol=1e-6)
     assert np.all(np.abs(th) < 1e-6)
     # pushed a micrometre below the surface (inside, within surface_tol): lands at t0 exactly
-    res2 = propagate_batch(sphere_body, c * (1 - 4e-9), v * (1 - 4e-9), 3600.0, gravity="point_mass")
+    res2 = propagate_batch(
+        sphere_body, c * (1 - 4e-9), v * (1 - 4e-9), 3600.0, gravity="point_mass"
+    )
     assert np.all(res2.outcome == Outcome.IMPACT)
     np.testing.assert_array_equal(res2.t_end, 0.0)
     np.testing.assert_array_equal(res2.impact_facet, [5, 77, 300])
@@ -181,7 +183,7 @@ def test_output_times_and_valid_mask(sphere_body):
 
 
 def test_batch_equals_single_and_thread_count(sphere_body):
-    """Particles are independent: a batch gives the same numbers alone or with others, 1 or 2 threads."""
+    """Particles are independent: same numbers alone or in a batch, on 1 or 2 threads."""
     rng = np.random.default_rng(3)
     n = 16
     u = rng.normal(size=(n, 3))
@@ -203,7 +205,9 @@ def test_per_particle_t0_and_t_max(sphere_body):
     vc = np.sqrt(sphere_body.mu / a)
     r0 = np.array([[a, 0, 0], [a, 0, 0]])
     v0 = np.array([[0, vc, 0], [0, vc, 0]])
-    res = propagate_batch(sphere_body, r0, v0, [1000.0, 3000.0], gravity="point_mass", t0=[0.0, 2000.0])
+    res = propagate_batch(
+        sphere_body, r0, v0, [1000.0, 3000.0], gravity="point_mass", t0=[0.0, 2000.0]
+    )
     np.testing.assert_allclose(res.t_end, [1000.0, 3000.0])
     np.testing.assert_allclose(res.r_end_N[0], res.r_end_N[1], atol=1e-6)
 

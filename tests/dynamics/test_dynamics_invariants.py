@@ -30,7 +30,14 @@ def _jacobi_drift(body, gravity, r0, v0, frame, rtol=1e-12):
     # 1e-9 relative budget on J needs rtol below 1e-10 (at 1e-10 the drift reaches ~1e-9).
     times = np.linspace(0.0, DAY, 97)
     res = propagate_batch(
-        body, r0, v0, DAY, gravity=gravity, output_times=times, frame=frame, spin_accel=0.0,
+        body,
+        r0,
+        v0,
+        DAY,
+        gravity=gravity,
+        output_times=times,
+        frame=frame,
+        spin_accel=0.0,
         rtol=rtol,
     )
     assert np.all(res.outcome == Outcome.TIMEOUT)
@@ -68,7 +75,7 @@ def test_jacobi_conserved_point_mass(sphere_body, frame):
 
 @pytest.mark.parametrize("gravity", ["polyhedron", "harmonics", "fast"])
 def test_jacobi_conserved_body_models(gravity):
-    """Same on the default Bennu with its conservative body-fixed fields, outside the Brillouin sphere."""
+    """Same on the default Bennu's conservative body-fixed fields, outside the Brillouin sphere."""
     if gravity not in GRAVITY_MODELS:
         pytest.skip(f"gravity model {gravity!r} not registered yet")
     from ejecta.body import Body
@@ -141,7 +148,9 @@ def test_grid_inside_test_matches_brute_force(sphere_body, which):
     rmax = float(np.linalg.norm(shape.vertices, axis=1).max())
     p = u * rng.uniform(0.6, 1.05, (3000, 1)) * rmax
     fast = is_inside(shape, p)
-    ref = S.inside_bruteforce(p, np.asarray(shape.vertices, float), np.asarray(shape.faces, np.int64))
+    ref = S.inside_bruteforce(
+        p, np.asarray(shape.vertices, float), np.asarray(shape.faces, np.int64)
+    )
     np.testing.assert_array_equal(fast, ref)
     assert 0.1 < fast.mean() < 0.9
     # the clearance bound never exceeds the true distance to a vertex of the mesh

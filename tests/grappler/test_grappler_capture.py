@@ -1,4 +1,4 @@
-"""Capture end to end: a centred slow rock is caught, a rock out of reach is not, sensing is honest."""
+"""Capture end to end: centred slow rock caught, rock out of reach not, sensing honest."""
 
 import json
 

@@ -135,3 +135,32 @@ def test_delta_v_plan_errors_and_zero():
         delta_v_plan(lay, [1.0, 0.0, 0.0], -1.0, 60.0)
     with pytest.raises(ValueError, match="dv_B"):
         delta_v_plan(lay, [1.0, 0.0], 4.0, 60.0)
+
+
+def test_numba_lp_matches_highs_on_random_problems():
+    from scipy.optimize import linprog
+
+    from ejecta.core.thrusters import lp_box
+
+    rng = np.random.default_rng(11)
+    for _ in range(300):
+        n = int(rng.integers(7, 16))
+        A = rng.normal(size=(6, n))
+        w = rng.normal(size=6) * rng.choice([0.01, 0.3, 3.0, 30.0])
+        c = np.concatenate([rng.uniform(0.5, 1.5, n), [1e4 * n]])
+        a = np.hstack([A, w[:, None]])
+        ref = linprog(c, A_eq=a, b_eq=w, bounds=[(0, 1)] * (n + 1), method="highs")
+        x, status = lp_box(c, a, w, np.ones(n + 1), 1000)
+        assert status == 0 and ref.status == 0
+        assert c @ x == pytest.approx(ref.fun, rel=1e-8, abs=1e-10)
+        np.testing.assert_allclose(a @ x, w, atol=1e-9)
+        assert np.all(x >= 0) and np.all(x <= 1)
+
+
+def test_numba_lp_reports_infeasible():
+    from ejecta.core.thrusters import lp_box
+
+    # x1 + x2 = 3 with 0 <= x <= 1 is infeasible.
+    A = np.array([[1.0, 1.0]])
+    _, status = lp_box(np.ones(2), A, np.array([3.0]), np.ones(2), 100)
+    assert status == 1

@@ -127,3 +127,9 @@ def test_plume_constraint_detects_inward_exhaust():
     u = np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])
     lay = ThrusterSet(p, u, 1.0, 0.1)
     assert lay.plume_ok().tolist() == [False, True]
+
+
+def test_toml_roundtrip(tmp_path):
+    lay = load_layout("ft10_best")
+    back = load_layout(str(lay.to_toml(tmp_path / "x.toml")))
+    np.testing.assert_allclose(back.normalized_columns(), lay.normalized_columns(), atol=1e-12)

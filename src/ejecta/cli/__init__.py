@@ -55,4 +55,8 @@ from ejecta.cli import thrusters as _thrusters  # noqa: E402
 
 app.add_typer(_thrusters.app, name="thrusters")
 from ejecta.cli import grapple as _grapple  # noqa: E402
+
 app.add_typer(_grapple.app, name="grapple")
+from ejecta.cli import guidance as _guidance  # noqa: E402
+
+app.add_typer(_guidance.app, name="guidance")

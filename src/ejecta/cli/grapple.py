@@ -118,7 +118,7 @@ def envelope_cmd(
 
     from ejecta.config import ConfigError, load_toml, validate_config
     from ejecta.grappler.config import EnvelopeConfig
-    from ejecta.grappler.envelope import sweep
+    from ejecta.grappler.envelope import summarise_designs, sweep
     from ejecta.plotting.grappler import success_map
     from ejecta.results import write_manifest, write_table
 
@@ -153,6 +153,9 @@ def envelope_cmd(
         df = sweep(cfg, seed=seed, workers=workers, scheduler=scheduler, progress=_progress)
     out.mkdir(parents=True, exist_ok=True)
     write_table(df, out / "envelope.parquet")
+    designs = summarise_designs(df)
+    designs.to_csv(out / "designs.csv", index=False)
+    typer.echo(designs.to_string(index=False, float_format=lambda v: f"{v:.3g}"))
     figs = []
     for strat in sorted(df["strategy"].unique()):
         fig = success_map(df[df["strategy"] == strat], title=f"capture envelope ({strat})")

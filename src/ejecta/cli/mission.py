@@ -9,7 +9,9 @@ import typer
 
 from ejecta.config import ConfigError
 
-app = typer.Typer(help="Capture campaigns: attempts on Dask, days of activity.", no_args_is_help=True)
+app = typer.Typer(
+    help="Capture campaigns: attempts on Dask, days of activity.", no_args_is_help=True
+)
 
 
 def _fail(err: Exception) -> None:
@@ -19,7 +21,9 @@ def _fail(err: Exception) -> None:
 
 @app.command("run")
 def run_cmd(
-    scenario: Path | None = typer.Argument(None, help="Scenario TOML (default: built-in defaults)."),
+    scenario: Path | None = typer.Argument(
+        None, help="Scenario TOML (default: built-in defaults)."
+    ),
     events: int | None = typer.Option(None, "--events", "-n", help="Number of attempts."),
     seed: int | None = typer.Option(None, "--seed", "-s", help="Root seed."),
     workers: int = typer.Option(1, "--workers", "-w", help="Local dask worker processes."),
@@ -39,17 +43,31 @@ def run_cmd(
             scen = None
             if scenario is not None or events is not None or seed is not None:
                 scen = load_scenario(
-                    scenario, **{"campaign.events": events, "campaign.seed": seed,
-                                 "campaign.batch_size": batch_size}
+                    scenario,
+                    **{
+                        "campaign.events": events,
+                        "campaign.seed": seed,
+                        "campaign.batch_size": batch_size,
+                    },
                 )
             out = resume
         else:
             scen = load_scenario(
-                scenario, **{"campaign.events": events, "campaign.seed": seed,
-                             "campaign.batch_size": batch_size}
+                scenario,
+                **{
+                    "campaign.events": events,
+                    "campaign.seed": seed,
+                    "campaign.batch_size": batch_size,
+                },
             )
-        res = run_campaign(scen, out, workers=workers, scheduler=scheduler,
-                           resume=resume is not None, progress=progress)
+        res = run_campaign(
+            scen,
+            out,
+            workers=workers,
+            scheduler=scheduler,
+            resume=resume is not None,
+            progress=progress,
+        )
     except (ConfigError, ValueError) as err:
         _fail(err)
         return
@@ -106,5 +124,6 @@ def attempt_cmd(
     except (ConfigError, ValueError) as err:
         _fail(err)
         return
-    typer.echo(json.dumps({k: (None if v != v else v) for k, v in row.items()}, indent=1,
-                          default=float))
+    typer.echo(
+        json.dumps({k: (None if v != v else v) for k, v in row.items()}, indent=1, default=float)
+    )

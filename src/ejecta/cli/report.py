@@ -9,7 +9,9 @@ import typer
 
 def report_cmd(
     directory: Path = typer.Argument(..., help="Campaign folder (from `ejecta mission run`)."),
-    out: Path | None = typer.Option(None, "--out", "-o", help="Report folder (default DIR/report)."),
+    out: Path | None = typer.Option(
+        None, "--out", "-o", help="Report folder (default DIR/report)."
+    ),
     representative: int | None = typer.Option(
         None, "--attempt", help="Attempt shown in the timeline and 3D view (default: automatic)."
     ),

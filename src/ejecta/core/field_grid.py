@@ -12,15 +12,17 @@ degree where (R_B / r)^n < tol. Between ``r_in`` and ``r_out`` the potentials ar
 quintic smoothstep s(r) and the acceleration is the gradient of the blend
 ``a = (1 - s) a_g + s a_h + (U_h - U_g) s'(r) r / |r|`` (still conservative).
 
-Optionally, grid cells flagged in ``exact`` (those within a given altitude of the surface) are
-evaluated with the exact polyhedron instead (:mod:`ejecta.core.polyhedron`), trading speed for
-exactness in the thin layer where facet-scale structure limits the interpolation.
+Optionally, points closer than ``exact_below`` to the surface are evaluated with the exact
+polyhedron instead (:mod:`ejecta.core.polyhedron`), trading speed for exactness in the thin layer
+where facet-scale structure limits the interpolation: cells near the surface carry a list of the
+facets that can be that close (CSR arrays), and the point's distance to them decides.
 
-Kernel data: ``(coef, lo, inv_h, r_in, r_out, mu, rref, C, S, r_brill, tol, exact, *pdata)``
-with coef (nx, ny, nz) B-spline coefficients, lo (3,) the position of node (0, 0, 0) [m], inv_h
-[1/m], the radii [m], the harmonic data of :mod:`ejecta.core.harmonics` (C, S unnormalised),
-exact (nx-1, ny-1, nz-1) uint8 cell flags (shape (1, 1, 1) when unused) followed by the seven
-items of the polyhedron kernel data (flattened: numba's parallel loops reject nested tuples).
+Kernel data: ``(coef, lo, inv_h, r_in, r_out, mu, rref, C, S, r_brill, tol, cell_ptr,
+cell_start, cell_facets, exact_below^2, *pdata)`` with coef (nx, ny, nz) B-spline coefficients,
+lo (3,) the position of node (0, 0, 0) [m], inv_h [1/m], the radii [m], the harmonic data of
+:mod:`ejecta.core.harmonics` (C, S unnormalised), cell_ptr (nx-1, ny-1, nz-1) int64 (-1: no
+list; shape (1, 1, 1) when unused), cell_start (M+1,), cell_facets (K,), then the seven items of
+the polyhedron kernel data (flattened: numba's parallel loops reject nested tuples).
 """
 
 import math
@@ -32,8 +34,9 @@ from ejecta.core import polyhedron as _poly
 
 
 @njit(cache=True, fastmath=True)
-def _spline_eval(r: np.ndarray, coef: np.ndarray, lo: np.ndarray, inv_h: float,
-                 out: np.ndarray) -> float:
+def _spline_eval(
+    r: np.ndarray, coef: np.ndarray, lo: np.ndarray, inv_h: float, out: np.ndarray
+) -> float:
     ux = (r[0] - lo[0]) * inv_h
     uy = (r[1] - lo[1]) * inv_h
     uz = (r[2] - lo[2]) * inv_h
@@ -84,8 +87,15 @@ def _spline_eval(r: np.ndarray, coef: np.ndarray, lo: np.ndarray, inv_h: float,
 
 
 @njit(cache=True, fastmath=True)
-def _harmonics_eval(r: np.ndarray, mu: float, rref: float, cc: np.ndarray, ss: np.ndarray,
-                    nmax: int, out: np.ndarray) -> float:
+def _harmonics_eval(
+    r: np.ndarray,
+    mu: float,
+    rref: float,
+    cc: np.ndarray,
+    ss: np.ndarray,
+    nmax: int,
+    out: np.ndarray,
+) -> float:
     """M&G (2000) eqs. 3.29-3.33 truncated at degree nmax (<= cc.shape[0] - 1)."""
     x, y, z = r[0], r[1], r[2]
     r2 = x * x + y * y + z * z
@@ -125,10 +135,14 @@ def _harmonics_eval(r: np.ndarray, mu: float, rref: float, cc: np.ndarray, ss: n
                 ay -= c * w[n + 1, 1]
             else:
                 fac = (n - m + 2) * (n - m + 1)
-                ax += 0.5 * ((-c * v[n + 1, m + 1] - s * w[n + 1, m + 1])
-                             + fac * (c * v[n + 1, m - 1] + s * w[n + 1, m - 1]))
-                ay += 0.5 * ((-c * w[n + 1, m + 1] + s * v[n + 1, m + 1])
-                             + fac * (-c * w[n + 1, m - 1] + s * v[n + 1, m - 1]))
+                ax += 0.5 * (
+                    (-c * v[n + 1, m + 1] - s * w[n + 1, m + 1])
+                    + fac * (c * v[n + 1, m - 1] + s * w[n + 1, m - 1])
+                )
+                ay += 0.5 * (
+                    (-c * w[n + 1, m + 1] + s * v[n + 1, m + 1])
+                    + fac * (-c * w[n + 1, m - 1] + s * v[n + 1, m - 1])
+                )
             az += (n - m + 1) * (-c * v[n + 1, m] - s * w[n + 1, m])
     k = mu / (rref * rref)
     out[0] = k * ax
@@ -147,19 +161,76 @@ def _degree_for(r: float, r_brill: float, tol: float, nmax: int) -> int:
     return min(n, nmax)
 
 
+@njit(cache=True)
+def _tri_closest(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> float:
+    """Squared distance from p to triangle abc (Ericson 2005, Real-Time Collision Detection)."""
+    ab = b - a
+    ac = c - a
+    ap = p - a
+    d1 = ab @ ap
+    d2 = ac @ ap
+    if d1 <= 0.0 and d2 <= 0.0:
+        q = a
+    else:
+        bp = p - b
+        d3 = ab @ bp
+        d4 = ac @ bp
+        if d3 >= 0.0 and d4 <= d3:
+            q = b
+        else:
+            vc = d1 * d4 - d3 * d2
+            if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
+                q = a + (d1 / (d1 - d3)) * ab
+            else:
+                cp = p - c
+                d5 = ab @ cp
+                d6 = ac @ cp
+                if d6 >= 0.0 and d5 <= d6:
+                    q = c
+                else:
+                    vb = d5 * d2 - d1 * d6
+                    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
+                        q = a + (d2 / (d2 - d6)) * ac
+                    else:
+                        va = d3 * d6 - d5 * d4
+                        if va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
+                            q = b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b)
+                        else:
+                            den = 1.0 / (va + vb + vc)
+                            q = a + ab * (vb * den) + ac * (vc * den)
+    d = p - q
+    return d @ d
+
+
 @njit(cache=True, fastmath=True)
 def accel_potential_at(r: np.ndarray, data: tuple, out: np.ndarray) -> float:
     """Acceleration (3,) [m/s^2] into ``out``; returns U [m^2/s^2] (module docstring)."""
-    coef, lo, inv_h, r_in, r_out, mu, rref, cc, ss, r_brill, tol, exact = data[:12]
+    coef, lo, inv_h, r_in, r_out, mu, rref, cc, ss, r_brill, tol = data[:11]
+    cell_ptr, cell_start, cell_facets, exact_d2 = data[11:15]
     rr = math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
     if rr <= r_in:
-        if exact.shape[0] > 1:
+        if exact_d2 > 0.0:
             ix = int(math.floor((r[0] - lo[0]) * inv_h))
             iy = int(math.floor((r[1] - lo[1]) * inv_h))
             iz = int(math.floor((r[2] - lo[2]) * inv_h))
-            if exact[ix, iy, iz]:
-                pdata = (data[12], data[13], data[14], data[15], data[16], data[17], data[18])
-                return _poly.accel_potential_at(r, pdata, out)
+            c = cell_ptr[ix, iy, iz]
+            if c >= 0:
+                verts = data[16]
+                faces = data[17]
+                for q in range(cell_start[c], cell_start[c + 1]):
+                    f = cell_facets[q]
+                    d2 = _tri_closest(r, verts[faces[f, 0]], verts[faces[f, 1]], verts[faces[f, 2]])
+                    if d2 < exact_d2:
+                        pdata = (
+                            data[15],
+                            data[16],
+                            data[17],
+                            data[18],
+                            data[19],
+                            data[20],
+                            data[21],
+                        )
+                        return _poly.accel_potential_at(r, pdata, out)
         return _spline_eval(r, coef, lo, inv_h, out)
     nmax = _degree_for(rr, r_brill, tol, cc.shape[0] - 1)
     if rr >= r_out:
@@ -209,8 +280,9 @@ def polyhedron_nodes(p: np.ndarray, data: tuple, u: np.ndarray, omega: np.ndarra
 
 
 @njit(cache=True, parallel=True)
-def harmonics_nodes(p: np.ndarray, mu: float, rref: float, cc: np.ndarray, ss: np.ndarray,
-                    u: np.ndarray) -> None:
+def harmonics_nodes(
+    p: np.ndarray, mu: float, rref: float, cc: np.ndarray, ss: np.ndarray, u: np.ndarray
+) -> None:
     """Harmonic potential u (N,) at nodes p (N,3) outside the Brillouin sphere."""
     nmax = cc.shape[0] - 1
     for k in prange(p.shape[0]):
@@ -218,50 +290,10 @@ def harmonics_nodes(p: np.ndarray, mu: float, rref: float, cc: np.ndarray, ss: n
         u[k] = _harmonics_eval(p[k], mu, rref, cc, ss, nmax, tmp)
 
 
-@njit(cache=True)
-def _tri_closest(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> float:
-    """Squared distance from p to triangle abc (Ericson 2005, Real-Time Collision Detection)."""
-    ab = b - a
-    ac = c - a
-    ap = p - a
-    d1 = ab @ ap
-    d2 = ac @ ap
-    if d1 <= 0.0 and d2 <= 0.0:
-        q = a
-    else:
-        bp = p - b
-        d3 = ab @ bp
-        d4 = ac @ bp
-        if d3 >= 0.0 and d4 <= d3:
-            q = b
-        else:
-            vc = d1 * d4 - d3 * d2
-            if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
-                q = a + (d1 / (d1 - d3)) * ab
-            else:
-                cp = p - c
-                d5 = ab @ cp
-                d6 = ac @ cp
-                if d6 >= 0.0 and d5 <= d6:
-                    q = c
-                else:
-                    vb = d5 * d2 - d1 * d6
-                    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
-                        q = a + (d2 / (d2 - d6)) * ac
-                    else:
-                        va = d3 * d6 - d5 * d4
-                        if va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
-                            q = b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b)
-                        else:
-                            den = 1.0 / (va + vb + vc)
-                            q = a + ab * (vb * den) + ac * (vc * den)
-    d = p - q
-    return d @ d
-
-
 @njit(cache=True, parallel=True)
-def nearest_facets(p: np.ndarray, cand: np.ndarray, verts: np.ndarray, faces: np.ndarray,
-                   dist: np.ndarray) -> None:
+def nearest_facets(
+    p: np.ndarray, cand: np.ndarray, verts: np.ndarray, faces: np.ndarray, dist: np.ndarray
+) -> None:
     """Distances dist (N, K) from points p (N,3) to candidate facets cand (N, K)."""
     for k in prange(p.shape[0]):
         for j in range(cand.shape[1]):
@@ -282,6 +314,12 @@ def laplace_fill(u: np.ndarray, fixed: np.ndarray, iters: int, omega: float) -> 
             i, j, k = idx[q, 0], idx[q, 1], idx[q, 2]
             if i == 0 or j == 0 or k == 0 or i == nx - 1 or j == ny - 1 or k == nz - 1:
                 continue
-            avg = (u[i - 1, j, k] + u[i + 1, j, k] + u[i, j - 1, k] + u[i, j + 1, k]
-                   + u[i, j, k - 1] + u[i, j, k + 1]) / 6.0
+            avg = (
+                u[i - 1, j, k]
+                + u[i + 1, j, k]
+                + u[i, j - 1, k]
+                + u[i, j + 1, k]
+                + u[i, j, k - 1]
+                + u[i, j, k + 1]
+            ) / 6.0
             u[i, j, k] += omega * (avg - u[i, j, k])

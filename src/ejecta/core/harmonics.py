@@ -225,8 +225,8 @@ def polyhedron_coefficients(
     """Unnormalised C_nm, S_nm (nmax+1, nmax+1) of a constant-density polyhedron about the origin.
 
     Exact (to rounding) integration of the regular solid harmonics over the solid, reduced to
-    facet integrals by the divergence theorem; see the module docstring. ``verts`` [m] should be centred on the centre of mass
-    (then C_1m = S_1m = 0).
+    facet integrals by the divergence theorem; see the module docstring. ``verts`` [m] should be
+    centred on the centre of mass (then C_1m = S_1m = 0).
     """
     q = nmax // 2 + 1  # 2q - 1 >= nmax
     bary, wq = triangle_rule(q)

@@ -186,7 +186,9 @@ def _to_body(t: float, y: np.ndarray, frame: int, w0: float, wdot: float, pb: np
 
 
 @njit(cache=True)
-def _to_inertial(t: float, y: np.ndarray, frame: int, w0: float, wdot: float, yn: np.ndarray) -> None:
+def _to_inertial(
+    t: float, y: np.ndarray, frame: int, w0: float, wdot: float, yn: np.ndarray
+) -> None:
     """Inertial state (6,) of state y (integration frame) at t into yn."""
     if frame == 0:
         for k in range(6):
@@ -368,7 +370,9 @@ def _hermite5(
 
 @njit(cache=True)
 def _inside(p: np.ndarray, sg: tuple) -> bool:
-    return _sf.inside(p[0], p[1], p[2], sg[0], sg[1], sg[2], sg[3], sg[4], sg[5], sg[6], sg[7], sg[8])
+    return _sf.inside(
+        p[0], p[1], p[2], sg[0], sg[1], sg[2], sg[3], sg[4], sg[5], sg[6], sg[7], sg[8]
+    )
 
 
 @njit(cache=True)
@@ -515,7 +519,9 @@ def _propagate_one(
     if surf_on:
         _to_body(t, y, frame, w0, wdot, pb)
         if _inside(pb, sg):
-            fac0, rho = _sf.radial_surface(pb[0], pb[1], pb[2], verts, faces, nlat, nlon, sg[4], sg[5])
+            fac0, rho = _sf.radial_surface(
+                pb[0], pb[1], pb[2], verts, faces, nlat, nlon, sg[4], sg[5]
+            )
             rr = np.sqrt(pb[0] ** 2 + pb[1] ** 2 + pb[2] ** 2)
             if fac0 < 0 or abs(rho - rr) > surf_tol:
                 status[i] = START_INSIDE
@@ -560,8 +566,25 @@ def _propagate_one(
         h_abs = min(
             h_max,
             _initial_step(
-                t, y, f, tend, rtol, atol, ytmp, ftmp, frame, w0, wdot, gdata, ks, tide, gm_sun,
-                st, sr, sv, wk,
+                t,
+                y,
+                f,
+                tend,
+                rtol,
+                atol,
+                ytmp,
+                ftmp,
+                frame,
+                w0,
+                wdot,
+                gdata,
+                ks,
+                tide,
+                gm_sun,
+                st,
+                sr,
+                sv,
+                wk,
             ),
         )
     n = 0
@@ -589,8 +612,27 @@ def _propagate_one(
             h = tn - t
             h_abs = abs(h)
             err = _rk_step(
-                t, y, f, h, K, ynew, fnew, ytmp, rtol, atol, frame, w0, wdot, gdata, ks, tide,
-                gm_sun, st, sr, sv, wk,
+                t,
+                y,
+                f,
+                h,
+                K,
+                ynew,
+                fnew,
+                ytmp,
+                rtol,
+                atol,
+                frame,
+                w0,
+                wdot,
+                gdata,
+                ks,
+                tide,
+                gm_sun,
+                st,
+                sr,
+                sv,
+                wk,
             )
             if err < 1.0:
                 if err == 0.0:
@@ -617,7 +659,9 @@ def _propagate_one(
             _to_body(tn, ynew, frame, w0, wdot, pb)
             ra = np.sqrt(pa[0] ** 2 + pa[1] ** 2 + pa[2] ** 2)
             rb_ = np.sqrt(pb[0] ** 2 + pb[1] ** 2 + pb[2] ** 2)
-            chord = max(_rel_speed(t, y, frame, w0, wdot), _rel_speed(tn, ynew, frame, w0, wdot)) * h
+            chord = (
+                max(_rel_speed(t, y, frame, w0, wdot), _rel_speed(tn, ynew, frame, w0, wdot)) * h
+            )
             # 1.5: the speed may peak inside the step.
             if min(ra, rb_) - 1.5 * chord < sg[8]:
                 # March along the step: each sample is as far past the previous one as the
@@ -651,8 +695,25 @@ def _propagate_one(
                 nsamp = max(1, int(np.ceil(1.0 / ds_min)))
                 if s_in > 0.0:
                     _dense_prepare(
-                        t, y, ynew, fnew, h, K, F, ytmp, frame, w0, wdot, gdata, ks, tide, gm_sun,
-                        st, sr, sv, wk,
+                        t,
+                        y,
+                        ynew,
+                        fnew,
+                        h,
+                        K,
+                        F,
+                        ytmp,
+                        frame,
+                        w0,
+                        wdot,
+                        gdata,
+                        ks,
+                        tide,
+                        gm_sun,
+                        st,
+                        sr,
+                        sv,
+                        wk,
                     )
                     dense = True
                     sa = s_out
@@ -692,8 +753,18 @@ def _propagate_one(
                         _dense_eval(sb, y, F, yd)
                         _to_body(t + sb * h, yd, frame, w0, wdot, pb)
                         fac, lam = _sf.segment_hit(
-                            pa[0], pa[1], pa[2], pb[0], pb[1], pb[2], verts, faces, nlat, nlon,
-                            sg[4], sg[5],
+                            pa[0],
+                            pa[1],
+                            pa[2],
+                            pb[0],
+                            pb[1],
+                            pb[2],
+                            verts,
+                            faces,
+                            nlat,
+                            nlon,
+                            sg[4],
+                            sg[5],
                         )
                         if fac < 0:
                             fac, _rho = _sf.radial_surface(
@@ -725,8 +796,25 @@ def _propagate_one(
                 if r_old <= esc_radius:
                     if not dense:
                         _dense_prepare(
-                            t, y, ynew, fnew, h, K, F, ytmp, frame, w0, wdot, gdata, ks, tide,
-                            gm_sun, st, sr, sv, wk,
+                            t,
+                            y,
+                            ynew,
+                            fnew,
+                            h,
+                            K,
+                            F,
+                            ytmp,
+                            frame,
+                            w0,
+                            wdot,
+                            gdata,
+                            ks,
+                            tide,
+                            gm_sun,
+                            st,
+                            sr,
+                            sv,
+                            wk,
                         )
                         dense = True
                     sa = 0.0
@@ -756,8 +844,25 @@ def _propagate_one(
         while jout < nout and out_times[jout] <= t_hi:
             if not dense:
                 _dense_prepare(
-                    t, y, ynew, fnew, h, K, F, ytmp, frame, w0, wdot, gdata, ks, tide, gm_sun,
-                    st, sr, sv, wk,
+                    t,
+                    y,
+                    ynew,
+                    fnew,
+                    h,
+                    K,
+                    F,
+                    ytmp,
+                    frame,
+                    w0,
+                    wdot,
+                    gdata,
+                    ks,
+                    tide,
+                    gm_sun,
+                    st,
+                    sr,
+                    sv,
+                    wk,
                 )
                 dense = True
             so = (out_times[jout] - t) / h
@@ -863,7 +968,8 @@ def propagate_batch_kernel(
     k_srp : (N,) SRP acceleration at 1 au [m/s^2] (0: off); tide : bool; gm_sun [m^3/s^2].
     st, sr, sv : Sun table in N (see ``perturbations.sun_position``).
     surf_on : impact detection on; sg : (verts, faces, nlat, nlon, cell_start, cell_facets,
-        cell_rmin, cell_rmax, r_bound, rmax_nb, sin_alpha); surf_tol [m]: start depth accepted as "on the surface";
+        cell_rmin, cell_rmax, r_bound, rmax_nb, sin_alpha); surf_tol [m]: start depth accepted
+        as "on the surface";
         sample_len [m]: spacing of the surface samples along the path.
     esc_radius [m]; rtol; atol (6,); h_max [s]; max_steps; out_times (T,) [s].
     The remaining arguments are outputs, row i for particle i.
@@ -871,7 +977,40 @@ def propagate_batch_kernel(
     n = x0.shape[0]
     for i in prange(n):
         _propagate_one(
-            i, x0, t0, tmax, frame, w0, wdot, gdata, mu, k_srp, tide, gm_sun, st, sr, sv, surf_on,
-            sg, surf_tol, sample_len, esc_radius, rtol, atol, h_max, max_steps, out_times,
-            outcome, t_end, x_end_n, r_end_b, facet, max_r, revs, traj, valid, nsteps, status,
+            i,
+            x0,
+            t0,
+            tmax,
+            frame,
+            w0,
+            wdot,
+            gdata,
+            mu,
+            k_srp,
+            tide,
+            gm_sun,
+            st,
+            sr,
+            sv,
+            surf_on,
+            sg,
+            surf_tol,
+            sample_len,
+            esc_radius,
+            rtol,
+            atol,
+            h_max,
+            max_steps,
+            out_times,
+            outcome,
+            t_end,
+            x_end_n,
+            r_end_b,
+            facet,
+            max_r,
+            revs,
+            traj,
+            valid,
+            nsteps,
+            status,
         )

@@ -34,7 +34,9 @@ def init_params(sizes: tuple[int, ...] | list[int], rng: np.random.Generator) ->
     return np.concatenate(out)
 
 
-def unpack(params: np.ndarray, sizes: tuple[int, ...] | list[int]) -> list[tuple[np.ndarray, np.ndarray]]:
+def unpack(
+    params: np.ndarray, sizes: tuple[int, ...] | list[int]
+) -> list[tuple[np.ndarray, np.ndarray]]:
     """Views (W_l, b_l) into the flat vector."""
     layers = []
     k = 0
@@ -94,7 +96,7 @@ def forward_jacobian(
     for li in range(len(layers) - 2, -1, -1):
         n_l, n_prev = sizes[li + 1], sizes[li]
         o = offs[li]
-        jac[:, :, o : o + n_l * n_prev] = np.einsum("nkj,ni->nkji", d, acts[li]).reshape(
+        jac[:, :, o : o + n_l * n_prev] = (d[:, :, :, None] * acts[li][:, None, None, :]).reshape(
             n, n_out, n_l * n_prev
         )
         jac[:, :, o + n_l * n_prev : o + n_l * n_prev + n_l] = d

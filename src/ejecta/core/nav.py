@@ -704,8 +704,20 @@ def run_filter(
     for k in range(T):
         if k > 0:
             _predict(
-                kind, x, P, times[k - 1], times[k] - times[k - 1], n_sub, mu, Qpar, Phi, tmp,
-                use_field, kern, kdata, spin,
+                kind,
+                x,
+                P,
+                times[k - 1],
+                times[k] - times[k - 1],
+                n_sub,
+                mu,
+                Qpar,
+                Phi,
+                tmp,
+                use_field,
+                kern,
+                kdata,
+                spin,
             )
         if valid[k] and status == STATUS_OK:
             # tangent axes at the predicted line(s) of sight, fixed for the iterations

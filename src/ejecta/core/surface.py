@@ -158,7 +158,9 @@ def _facet_cells(
         full_lon = True
     if (i0 == 0) or (i1 == nlat - 1):
         # Padding in longitude is not enough inside the polar cap rows; take them whole.
-        full_lon = full_lon or (lat_min < -0.5 * np.pi + 2 * dlat) or (lat_max > 0.5 * np.pi - 2 * dlat)
+        full_lon = (
+            full_lon or (lat_min < -0.5 * np.pi + 2 * dlat) or (lat_max > 0.5 * np.pi - 2 * dlat)
+        )
     n = 0
     if full_lon:
         for i in range(i0, i1 + 1):
@@ -173,7 +175,9 @@ def _facet_cells(
         j1 = nlon - 1
     for i in range(i0, i1 + 1):
         # Longitude padding grows towards the poles where a fixed angular margin spans more cells.
-        c = np.cos(min(0.5 * np.pi, max(abs(i * dlat - 0.5 * np.pi), abs((i + 1) * dlat - 0.5 * np.pi))))
+        c = np.cos(
+            min(0.5 * np.pi, max(abs(i * dlat - 0.5 * np.pi), abs((i + 1) * dlat - 0.5 * np.pi)))
+        )
         extra = 0
         if c > 1e-12:
             extra = int(np.ceil(dlat / (dlo * c))) - 1

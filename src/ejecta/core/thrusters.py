@@ -395,3 +395,154 @@ def pwm_period(
         qn = np.sqrt(np.sum(x[6:10] * x[6:10]))
         x[6:10] = x[6:10] / qn
     return x
+
+
+# ---------------------------------------------------------------------- small box-bounded LP
+@njit(cache=True)
+def _basic_values(
+    M: np.ndarray,
+    rhs: np.ndarray,
+    Binv: np.ndarray,
+    is_basic: np.ndarray,
+    at_upper: np.ndarray,
+    upper: np.ndarray,
+) -> np.ndarray:
+    r = rhs.copy()
+    for j in range(M.shape[1]):
+        if not is_basic[j] and at_upper[j]:
+            for i in range(M.shape[0]):
+                r[i] -= M[i, j] * upper[j]
+    return Binv @ r
+
+
+@njit(cache=True)
+def lp_box(c: np.ndarray, A: np.ndarray, b: np.ndarray, ub: np.ndarray, max_iter: int) -> tuple:
+    """``min c.x  s.t.  A x = b, 0 <= x <= ub`` by a two-phase bounded-variable revised simplex.
+
+    Dense, for the tiny allocation LPs (6 rows, ~10-20 columns) solved every control period,
+    where a scipy HiGHS call costs milliseconds of overhead. Nonbasic variables sit at a bound and
+    the ratio test includes bound flips (the upper-bounding technique, Chvatal 1983, Linear
+    Programming, ch. 8). Dantzig pricing, switching to Bland's rule after ``max_iter // 2``
+    iterations against cycling. Phase 1 minimises the sum of artificial variables.
+
+    Returns
+    -------
+    x : (n,) ndarray
+    status : int
+        0 optimal, 1 infeasible, 2 iteration limit or unbounded.
+    """
+    m, n = A.shape
+    ntot = n + m
+    M = np.zeros((m, ntot))
+    rhs = b.copy()
+    for i in range(m):
+        sg = 1.0 if rhs[i] >= 0.0 else -1.0
+        for j in range(n):
+            M[i, j] = sg * A[i, j]
+        rhs[i] *= sg
+        M[i, n + i] = 1.0
+    upper = np.empty(ntot)
+    upper[:n] = ub
+    upper[n:] = np.inf
+    scale = 1.0
+    for i in range(m):
+        scale = max(scale, abs(rhs[i]))
+    basis = np.arange(n, ntot)
+    is_basic = np.zeros(ntot, dtype=np.bool_)
+    is_basic[n:] = True
+    at_upper = np.zeros(ntot, dtype=np.bool_)
+    Binv = np.eye(m)
+    cost = np.zeros(ntot)
+    it = 0
+    for phase in range(2):
+        if phase == 0:
+            cost[n:] = 1.0
+        else:
+            xB = _basic_values(M, rhs, Binv, is_basic, at_upper, upper)
+            art = 0.0
+            for i in range(m):
+                if basis[i] >= n:
+                    art += xB[i]
+            if art > 1e-9 * scale:
+                return np.zeros(n), 1
+            cost[:n] = c
+            cost[n:] = 0.0
+            # Artificials may no longer move off zero.
+            for k in range(n, ntot):
+                upper[k] = 0.0
+        optimal = False
+        while it < max_iter:
+            it += 1
+            xB = _basic_values(M, rhs, Binv, is_basic, at_upper, upper)
+            cB = np.empty(m)
+            for i in range(m):
+                cB[i] = cost[basis[i]]
+            y = cB @ Binv
+            enter = -1
+            best = 0.0
+            bland = it > max_iter // 2
+            for j in range(ntot):
+                if is_basic[j] or upper[j] <= 0.0:
+                    continue
+                d = cost[j]
+                for i in range(m):
+                    d -= y[i] * M[i, j]
+                viol = d if at_upper[j] else -d
+                if viol > 1e-11:
+                    if bland:
+                        enter = j
+                        break
+                    if viol > best:
+                        best = viol
+                        enter = j
+            if enter < 0:
+                optimal = True
+                break
+            alpha = Binv @ np.ascontiguousarray(M[:, enter])
+            # The entering variable rises from 0 (sgn = +1) or falls from its upper bound (-1);
+            # basic variables then move by -sgn * alpha * t.
+            sgn = -1.0 if at_upper[enter] else 1.0
+            t_max = upper[enter]
+            leave = -1
+            leave_to_upper = False
+            for i in range(m):
+                di = -sgn * alpha[i]
+                if di < -1e-12:
+                    t = max(xB[i], 0.0) / -di
+                    if t < t_max:
+                        t_max, leave, leave_to_upper = t, i, False
+                elif di > 1e-12:
+                    ubi = upper[basis[i]]
+                    if ubi < np.inf:
+                        t = max(ubi - xB[i], 0.0) / di
+                        if t < t_max:
+                            t_max, leave, leave_to_upper = t, i, True
+            if t_max == np.inf:
+                return np.zeros(n), 2
+            if leave < 0:
+                at_upper[enter] = not at_upper[enter]
+                continue
+            out_var = basis[leave]
+            row = Binv[leave, :] / alpha[leave]
+            for i in range(m):
+                if i != leave:
+                    Binv[i, :] -= alpha[i] * row
+            Binv[leave, :] = row
+            is_basic[out_var] = False
+            at_upper[out_var] = leave_to_upper
+            is_basic[enter] = True
+            at_upper[enter] = False
+            basis[leave] = enter
+        if not optimal:
+            return np.zeros(n), 2
+    x = np.zeros(ntot)
+    for j in range(ntot):
+        if not is_basic[j] and at_upper[j]:
+            x[j] = upper[j]
+    xB = _basic_values(M, rhs, Binv, is_basic, at_upper, upper)
+    for i in range(m):
+        x[basis[i]] = xB[i]
+    out = np.empty(n)
+    for j in range(n):
+        out[j] = min(max(x[j], 0.0), ub[j])
+    return out, 0

@@ -185,6 +185,9 @@ class EnvelopeConfig(StrictModel):
     spins: list[float] = Field(default_factory=lambda: [0.5, 2.0, 5.0])
     diameters: list[float] = Field(default_factory=lambda: [0.05])
     tilts: list[float] = Field(default_factory=lambda: [0.0])
+    shapes: list[Literal["sphere", "ellipsoid", "irregular"]] = Field(
+        default_factory=lambda: ["irregular"]
+    )
     n_arms: list[int] = Field(default_factory=lambda: [6])
     n_links: list[int] = Field(default_factory=lambda: [6])
     speeds: list[float] = Field(default_factory=lambda: [1.5])

@@ -1,7 +1,7 @@
 """Capture studies: envelope sweeps on dask, and the measured envelope shipped with the package.
 
 A sweep runs :func:`ejecta.grappler.run_capture` over the Cartesian product of rock states
-(lateral offset, closing speed, spin, spin-axis tilt, size) and design variants (arm count,
+(lateral offset, closing speed, spin, spin-axis tilt, size, shape) and design variants (arm count,
 links per arm, drive speed, deployment strategy), with ``repeats`` seeded rock shapes per point.
 Case ``i`` gets the seed drawn from ``ejecta.seeding.case_rng(root_seed, i)``, so the table does
 not depend on the number of workers or on the order in which they finish.
@@ -61,6 +61,7 @@ def envelope_cases(cfg: EnvelopeConfig, root_seed: int) -> list[dict[str, Any]]:
         cfg.n_arms,
         cfg.n_links,
         cfg.speeds,
+        cfg.shapes,
         cfg.diameters,
         cfg.tilts,
         cfg.rel_speeds,
@@ -68,7 +69,7 @@ def envelope_cases(cfg: EnvelopeConfig, root_seed: int) -> list[dict[str, Any]]:
         cfg.offsets,
         range(cfg.repeats),
     )
-    for i, (strat, na, nl, spd, dia, tilt, vrel, spin, off, rep) in enumerate(grid):
+    for i, (strat, na, nl, spd, shape, dia, tilt, vrel, spin, off, rep) in enumerate(grid):
         seed = int(case_rng(root_seed, i).integers(0, 2**31 - 1))
         cases.append(
             {
@@ -79,6 +80,7 @@ def envelope_cases(cfg: EnvelopeConfig, root_seed: int) -> list[dict[str, Any]]:
                 "n_arms": na,
                 "n_links": nl,
                 "drive_speed_rad_s": spd,
+                "shape": shape,
                 "diameter_m": dia,
                 "tilt_rad": tilt,
                 "rel_speed_m_s": vrel,
@@ -109,6 +111,7 @@ def run_case(base: dict[str, Any], case: dict[str, Any]) -> dict[str, Any]:
                 "arms.n_links": case["n_links"],
                 "drive.speed": case["drive_speed_rad_s"],
                 "rock.spin_tilt": case["tilt_rad"],
+                "rock.shape": case.get("shape", "irregular"),
             },
         )
     except ValueError as err:  # a design the builder rejects (geometry): record, do not crash
@@ -173,6 +176,50 @@ def envelope_table(df: pd.DataFrame) -> pd.DataFrame:
     g = df.groupby(list(ENVELOPE_AXES), as_index=False)
     out = g.agg(p_capture=("captured", "mean"), n=("captured", "size"))
     return out
+
+
+DESIGN_COLUMNS = ("strategy", "n_arms", "n_links", "drive_speed_rad_s")
+
+
+def contiguous_offset(sub: pd.DataFrame) -> float:
+    """Largest offset [m] up to which every grid offset is captured at every other grid value.
+
+    The measure the issue's baseline is quoted in ("captured at 0-10 mm offset for 0.5-5 rad/s
+    spin, lost at 15 mm"); NaN if even the smallest offset fails somewhere.
+    """
+    by_off = sub.groupby("offset_m")["captured"].all().sort_index()
+    best = np.nan
+    for off, ok in by_off.items():
+        if not ok:
+            break
+        best = float(off)
+    return best
+
+
+def summarise_designs(df: pd.DataFrame) -> pd.DataFrame:
+    """One row per design (strategy, arms, links, speed): capture fraction and capture costs.
+
+    Columns: ``capture_fraction``, ``contiguous_offset_m`` (see :func:`contiguous_offset`),
+    and over captured cases the mean ``time_to_capture_s``, ``peak_contact_force_n``,
+    ``drive_energy_j`` and ``sweep_beyond_m``.
+    """
+    rows = []
+    for key, sub in df.groupby(list(DESIGN_COLUMNS)):
+        ok = sub[sub["captured"].astype(bool)]
+        rows.append(
+            {
+                **dict(zip(DESIGN_COLUMNS, key, strict=True)),
+                "cases": len(sub),
+                "capture_fraction": float(sub["captured"].mean()),
+                "contiguous_offset_m": contiguous_offset(sub),
+                "time_to_capture_s": float(ok["time_to_capture_s"].mean()) if len(ok) else np.nan,
+                "peak_contact_force_n": float(sub["peak_contact_force_n"].mean()),
+                "drive_energy_j": float(sub["drive_energy_j"].mean()),
+                "sweep_beyond_m": float(sub["sweep_beyond_m"].mean()),
+            }
+        )
+    out = pd.DataFrame(rows)
+    return out.sort_values("capture_fraction", ascending=False).reset_index(drop=True)
 
 
 @dataclass

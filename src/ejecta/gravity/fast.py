@@ -54,6 +54,12 @@ def cache_dir() -> Path:
     return Path(os.environ.get("EJECTA_CACHE_DIR", Path.home() / ".cache" / "ejecta"))
 
 
+def cache_key(shape: Shape, density: float, options: dict[str, Any]) -> str:
+    """Hash of the mesh, density [kg/m^3], grid options and :data:`CACHE_VERSION`."""
+    payload = {"mesh": shape.mesh_hash(), "density": float(density), "v": CACHE_VERSION, **options}
+    return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:24]
+
+
 class FastGravity(GravityModel):
     """Precomputed gravity for Monte Carlo near a small body (grid + harmonics).
 
@@ -78,9 +84,10 @@ class FastGravity(GravityModel):
     tol : float
         Truncation: the harmonic series stops at the degree n where (R_B/r)^n < tol (1e-5).
     exact_below : float
-        Altitude [m]: points closer than this to the surface (inside included) are evaluated
-        with the exact polyhedron (slower there; whole grid cells are flagged, so the exact
-        layer is up to ``exact_below + sqrt(3) h`` thick). Default 0: grid everywhere.
+        Distance [m]: points closer than this to the surface (inside or out) are evaluated with
+        the exact polyhedron (slower there; near-surface cells carry facet lists so the test is
+        exact). Default ``0.6 * spacing``, where the grid error falls below ~1e-3 on the default
+        shape (see tests/gravity/test_gravity_fast.py); 0 puts the grid everywhere.
     use_cache : bool
         Read/write the precomputed grid under :func:`cache_dir` (default True). The key is a
         hash of the mesh, density and all options.
@@ -102,7 +109,7 @@ class FastGravity(GravityModel):
         node_degree: int = 30,
         poly_radius: float = 1.25,
         tol: float = 1e-5,
-        exact_below: float = 0.0,
+        exact_below: float | None = None,
         use_cache: bool = True,
         progress: Callable[[int, int], None] | None = None,
     ) -> None:
@@ -112,7 +119,9 @@ class FastGravity(GravityModel):
         rb = shape.max_radius
         h = rb / 40.0 if spacing is None else float(spacing)
         if not (math.isfinite(h) and rb / 400.0 <= h <= rb / 5.0):
-            raise ValueError(f"spacing must lie in [{rb / 400:.3g}, {rb / 5:.3g}] m, got {spacing!r}")
+            raise ValueError(
+                f"spacing must lie in [{rb / 400:.3g}, {rb / 5:.3g}] m, got {spacing!r}"
+            )
         if not (1.05 <= poly_radius and poly_radius < r_in < r_out <= 3.0):
             raise ValueError(
                 "need 1.05 <= poly_radius < r_in < r_out <= 3 (multiples of the Brillouin radius),"
@@ -123,6 +132,8 @@ class FastGravity(GravityModel):
                 raise ValueError(f"{nm} must be an int in [2, 60], got {d!r}")
         if not (0 < tol < 1e-2):
             raise ValueError(f"tol must lie in (0, 1e-2), got {tol!r}")
+        if exact_below is None:
+            exact_below = 0.6 * h
         if not (math.isfinite(exact_below) and 0.0 <= exact_below <= rb):
             raise ValueError(f"exact_below must lie in [0, {rb:.1f}] m, got {exact_below!r}")
         self.shape = shape
@@ -139,30 +150,33 @@ class FastGravity(GravityModel):
             "tol": tol,
             "exact_below": float(exact_below),
         }
-        key = hashlib.sha256(
-            json.dumps(
-                {"mesh": shape.mesh_hash(), "density": rho, "v": CACHE_VERSION, **self.options},
-                sort_keys=True,
-            ).encode()
-        ).hexdigest()[:24]
-        self.cache_path = cache_dir() / f"fast_gravity_{key}.npz"
+        self.cache_path = cache_dir() / f"fast_gravity_{cache_key(shape, rho, self.options)}.npz"
         self.precompute_seconds = 0.0
         self.from_cache = False
         rref = shape.radius_vol_eq
         if use_cache and self.cache_path.is_file():
             z = np.load(self.cache_path)
-            coef, lo, cc, ss, exact = z["coef"], z["lo"], z["C"], z["S"], z["exact"]
+            coef, lo, cc, ss = z["coef"], z["lo"], z["C"], z["S"]
+            csr = (z["cell_ptr"], z["cell_start"], z["cell_facets"])
             self.from_cache = True
             self.precompute_seconds = float(z["seconds"])
         else:
             t0 = time.perf_counter()
-            coef, lo, cc, ss, exact = self._precompute(progress)
+            coef, lo, cc, ss, csr = self._precompute(progress)
             self.precompute_seconds = time.perf_counter() - t0
             if use_cache:
                 self.cache_path.parent.mkdir(parents=True, exist_ok=True)
                 tmp = self.cache_path.with_suffix(f".tmp{os.getpid()}.npz")
                 np.savez(
-                    tmp, coef=coef, lo=lo, C=cc, S=ss, exact=exact, seconds=self.precompute_seconds
+                    tmp,
+                    coef=coef,
+                    lo=lo,
+                    C=cc,
+                    S=ss,
+                    cell_ptr=csr[0],
+                    cell_start=csr[1],
+                    cell_facets=csr[2],
+                    seconds=self.precompute_seconds,
                 )
                 os.replace(tmp, self.cache_path)
         self.r_in = r_in * rb
@@ -181,7 +195,10 @@ class FastGravity(GravityModel):
             np.ascontiguousarray(ss),
             rb,
             float(tol),
-            np.ascontiguousarray(exact, dtype=np.uint8),
+            np.ascontiguousarray(csr[0], dtype=np.int64),
+            np.ascontiguousarray(csr[1], dtype=np.int64),
+            np.ascontiguousarray(csr[2], dtype=np.int64),
+            float(exact_below) ** 2,
             *polyhedron_kernel_data(shape, rho),
         )
 
@@ -189,7 +206,7 @@ class FastGravity(GravityModel):
 
     def _precompute(
         self, progress: Callable[[int, int], None] | None
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, tuple]:
         from scipy.ndimage import label, spline_filter
         from scipy.spatial import cKDTree
 
@@ -220,8 +237,9 @@ class FastGravity(GravityModel):
         _, cand = tree.query(pts[cand_mask], k=kq)
         cand = np.ascontiguousarray(cand, dtype=np.int64)
         dist = np.empty(cand.shape)
-        _k.nearest_facets(np.ascontiguousarray(pts[cand_mask]), cand, shape.vertices, shape.faces,
-                          dist)
+        _k.nearest_facets(
+            np.ascontiguousarray(pts[cand_mask]), cand, shape.vertices, shape.faces, dist
+        )
         dmin = np.full(len(pts), np.inf)
         dmin[cand_mask] = dist.min(axis=1)
         near = dmin < band
@@ -271,19 +289,47 @@ class FastGravity(GravityModel):
             "total": n**3,
         }
         coef = spline_filter(ug, order=3, mode="mirror")
-        if o["exact_below"] > 0.0:
-            # A point within exact_below of the surface has a cell corner within
-            # exact_below + sqrt(3) h of it.
-            dn = (dmin < o["exact_below"] + math.sqrt(3.0) * h).reshape(n, n, n)
-            exact = np.zeros((n - 1, n - 1, n - 1), dtype=np.uint8)
-            for a in (0, 1):
-                for b in (0, 1):
-                    for c in (0, 1):
-                        exact |= dn[a : n - 1 + a, b : n - 1 + b, c : n - 1 + c]
-            self.node_counts["exact_cells"] = int(exact.sum())
-        else:
-            exact = np.zeros((1, 1, 1), dtype=np.uint8)
-        return coef, lo, cc, ss, exact
+        csr = (
+            self._exact_cells(n, lo, tree)
+            if o["exact_below"] > 0.0
+            else (
+                np.full((1, 1, 1), -1, dtype=np.int64),
+                np.zeros(1, dtype=np.int64),
+                np.zeros(0, dtype=np.int64),
+            )
+        )
+        return coef, lo, cc, ss, csr
+
+    def _exact_cells(self, n: int, lo: np.ndarray, tree: Any) -> tuple:
+        """Per-cell lists of the facets within exact_below of some point of the cell (CSR)."""
+        shape, h = self.shape, self.spacing
+        eb = self.options["exact_below"]
+        half_diag = 0.5 * math.sqrt(3.0) * h
+        v, f = shape.vertices, shape.faces
+        circ = float(np.max(np.linalg.norm(v[f] - shape.facet_centers[:, None, :], axis=2)))
+        ax = lo[0] + h * (np.arange(n - 1) + 0.5)
+        cx, cy, cz = np.meshgrid(ax, ax, ax, indexing="ij")
+        centres = np.stack([cx.ravel(), cy.ravel(), cz.ravel()], axis=1)
+        rc = np.linalg.norm(centres, axis=1)
+        maybe = np.flatnonzero(rc < shape.max_radius + eb + half_diag)
+        lists = tree.query_ball_point(centres[maybe], r=eb + half_diag + circ)
+        counts = np.array([len(c) for c in lists], dtype=np.int64)
+        cell_of = np.repeat(maybe, counts)
+        cand = np.concatenate([np.asarray(c, dtype=np.int64) for c in lists if c] or [[]]).astype(
+            np.int64
+        )
+        d = np.empty((len(cand), 1))
+        _k.nearest_facets(
+            np.ascontiguousarray(centres[cell_of]), np.ascontiguousarray(cand[:, None]), v, f, d
+        )
+        keep = d[:, 0] < eb + half_diag
+        cell_of, flat = cell_of[keep], cand[keep]  # grouped by cell, cells ascending
+        cells, first, cnt = np.unique(cell_of, return_index=True, return_counts=True)
+        ptr = np.full((n - 1) ** 3, -1, dtype=np.int64)
+        ptr[cells] = np.arange(len(cells))
+        start = np.concatenate([[0], np.cumsum(cnt)]).astype(np.int64)
+        self.node_counts["exact_cells"] = len(cells)
+        return ptr.reshape(n - 1, n - 1, n - 1), np.asarray(start, dtype=np.int64), flat
 
     # -- evaluation ----------------------------------------------------------------------------
 
@@ -311,8 +357,12 @@ class FastGravity(GravityModel):
         a = self.acceleration(points)
         a0 = reference.acceleration(points)
         rel = np.linalg.norm(a - a0, axis=1) / np.linalg.norm(a0, axis=1)
-        return {"max": float(rel.max()), "median": float(np.median(rel)),
-                "p99": float(np.quantile(rel, 0.99)), "rel": rel}
+        return {
+            "max": float(rel.max()),
+            "median": float(np.median(rel)),
+            "p99": float(np.quantile(rel, 0.99)),
+            "rel": rel,
+        }
 
     def __repr__(self) -> str:
         return (

@@ -101,7 +101,10 @@ def generate_dataset(
         from ejecta.parallel import dask_client
 
         with dask_client(workers, scheduler) as client:
-            futs = [client.submit(_chunk, dj, seed, i, m, pure=False) for i, m in zip(idx, sizes, strict=True)]
+            futs = [
+                client.submit(_chunk, dj, seed, i, m, pure=False)
+                for i, m in zip(idx, sizes, strict=True)
+            ]
             parts = client.gather(futs)
     return {k: np.concatenate([p[k] for p in parts]) for k in FIELDS}
 

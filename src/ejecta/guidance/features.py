@@ -45,7 +45,9 @@ class RawFeatures:
         """Inputs [r1, r2, tof] in SI."""
         return Encoded(np.column_stack([r1, r2, tof]), {})
 
-    def targets(self, enc: Encoded, v1: np.ndarray, v2: np.ndarray, r_min: np.ndarray) -> np.ndarray:
+    def targets(
+        self, enc: Encoded, v1: np.ndarray, v2: np.ndarray, r_min: np.ndarray
+    ) -> np.ndarray:
         """Targets [v1, v2, r_min] in SI."""
         return np.column_stack([v1, v2, r_min])
 
@@ -72,7 +74,9 @@ class PlaneFeatures:
         nrm = nrm * sgn[:, None]
         zh = nrm / np.linalg.norm(nrm, axis=1)[:, None]
         yh = np.cross(zh, xh)
-        theta = np.mod(np.arctan2(np.einsum("ij,ij->i", r2, yh), np.einsum("ij,ij->i", r2, xh)), 2 * np.pi)
+        theta = np.mod(
+            np.arctan2(np.einsum("ij,ij->i", r2, yh), np.einsum("ij,ij->i", r2, xh)), 2 * np.pi
+        )
         vs = np.sqrt(mu / r1n)
         tau = tof * vs / r1n
         x = np.column_stack([np.log(r2n / r1n), theta, np.log(tau)])
@@ -80,7 +84,9 @@ class PlaneFeatures:
         e2t = np.cross(zh, e2r)
         return Encoded(x, {"xh": xh, "yh": yh, "e2r": e2r, "e2t": e2t, "vs": vs, "r1n": r1n})
 
-    def targets(self, enc: Encoded, v1: np.ndarray, v2: np.ndarray, r_min: np.ndarray) -> np.ndarray:
+    def targets(
+        self, enc: Encoded, v1: np.ndarray, v2: np.ndarray, r_min: np.ndarray
+    ) -> np.ndarray:
         """Dimensionless (v1_r, v1_t, v2_r, v2_t, r_min/|r1|)."""
         c = enc.ctx
         vs = c["vs"]

@@ -112,9 +112,12 @@ class Surrogate:
         c = np.einsum("ij,ij->i", np.atleast_2d(r1), np.atleast_2d(r2)) / (r1n * r2n)
         cl = np.cos(np.radians(d.get("angle_margin_deg", 10.0)))
         return (
-            (r1n >= d.get("r1_min", 0)) & (r1n <= d.get("r1_max", np.inf))
-            & (r2n >= d.get("r2_min", 0)) & (r2n <= d.get("r2_max", np.inf))
-            & (tof >= d.get("tof_min", 0)) & (tof <= d.get("tof_max", np.inf))
+            (r1n >= d.get("r1_min", 0))
+            & (r1n <= d.get("r1_max", np.inf))
+            & (r2n >= d.get("r2_min", 0))
+            & (r2n <= d.get("r2_max", np.inf))
+            & (tof >= d.get("tof_min", 0))
+            & (tof <= d.get("tof_max", np.inf))
             & (np.abs(c) <= cl)
         )
 

@@ -127,7 +127,9 @@ def levenberg_marquardt(
         hist.rms_train.append(float(np.sqrt(sse / n_res)))
         hist.mu.append(float(mu))
         if have_val:
-            v = float(np.sqrt(_sse(p, sizes, x_val, y_val.reshape(x_val.shape[0], -1)) / y_val.size))
+            v = float(
+                np.sqrt(_sse(p, sizes, x_val, y_val.reshape(x_val.shape[0], -1)) / y_val.size)
+            )
             hist.rms_val.append(v)
             if v < best_val:
                 best_p, best_val, since_best = p.copy(), v, 0
@@ -222,7 +224,9 @@ def evaluate(model: Surrogate, test: dict[str, np.ndarray]) -> dict[str, Any]:
     n2 = np.linalg.norm(d2, axis=1)
     dr = rmin - test["r_min"]
     r1, r2, tof = test["r1"], test["r2"], test["tof"]
-    cosang = np.einsum("ij,ij->i", r1, r2) / (np.linalg.norm(r1, axis=1) * np.linalg.norm(r2, axis=1))
+    cosang = np.einsum("ij,ij->i", r1, r2) / (
+        np.linalg.norm(r1, axis=1) * np.linalg.norm(r2, axis=1)
+    )
     ang = np.degrees(np.arccos(np.clip(cosang, -1, 1)))  # short angle 0..180
     per_comp2 = np.sum(comp * comp, axis=1)
     bins_ang = [(10, 30), (30, 60), (60, 120), (120, 150), (150, 170)]

@@ -33,6 +33,12 @@ Filters
     surface is ~35x the spacecraft's; a small particle process noise absorbs it and leaves the
     run-averaged NEES flat at 11-13 over the 10 h. Noise on the spacecraft too makes it
     underconfident late in the track (ANEES 7-9 at 10 h).
+``iekf12_field``
+    ``iekf12`` with q_p = 3e-15 m^2/s^3, meant to run with the filter's own body-fixed field
+    (``NavFilter(..., gravity=body.gravity_model("harmonics"), spin=...)``) when the truth is
+    the polyhedron: the point-mass filter there ends 7-17 m off with ANEES ~1e4-1e5, the
+    harmonic model brings it to ~0.5 m / 1.6 m with ANEES ~13-15 (10 runs; the residual
+    near-surface mismatch between harmonics and polyhedron is what q_p covers).
 ``cg18_paper``, ``cg12``
     Constant-gain variants for low processor load (the paper's closing proposal): the gain is a
     schedule K(t_k) precomputed before flight by running the matching EKF on the nominal
@@ -170,6 +176,16 @@ register_filter(
         q_particle=1e-15,
         n_iter=3,
         description="12 states, iterated update, particle q = 1e-15 m^2/s^3 (consistent, default)",
+    )
+)
+register_filter(
+    FilterSpec(
+        "iekf12_field",
+        "ekf12",
+        q=0.0,
+        q_particle=3e-15,
+        n_iter=3,
+        description="iekf12 tuned for a field model (e.g. harmonics) against a polyhedral truth",
     )
 )
 register_filter(
@@ -403,7 +419,9 @@ class NavFilter:
         T = len(times)
         none = np.zeros(T, dtype=np.bool_)
         dummy = np.zeros((T, 3))
-        Xn = self._raw_run(base, x0n, P0n, times, dummy, dummy, none, np.zeros((1, n, 6)), False, s.form, 0.0)[0]
+        Xn = self._raw_run(
+            base, x0n, P0n, times, dummy, dummy, none, np.zeros((1, n, 6)), False, s.form, 0.0
+        )[0]
         i_p = 9 if n == 18 else 6
         r_s = np.ascontiguousarray(Xn[:, 0:3])
         r_p = np.ascontiguousarray(Xn[:, i_p : i_p + 3])

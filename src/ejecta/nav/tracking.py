@@ -177,7 +177,13 @@ def track(
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     spec = get_filter(filter)
     nf = NavFilter(
-        spec, mu, noise_rad, use_bennu=use_bennu, eps_bennu=noise_bennu_rad, gravity=gravity, spin=spin
+        spec,
+        mu,
+        noise_rad,
+        use_bennu=use_bennu,
+        eps_bennu=noise_bennu_rad,
+        gravity=gravity,
+        spin=spin,
     )
     x_true0 = np.r_[xs[0], xp[0]]
     if P0 is None:
@@ -260,10 +266,22 @@ def _run_with_maneuvers(
 # Monte Carlo
 
 
+def _filter_field(cfg: NavScenario, truth: Truth) -> tuple[Any, Any]:
+    if cfg.filter_gravity == "point_mass":
+        return None, None
+    body = truth.body
+    if body is None:
+        from ejecta.body import Body
+
+        body = Body.default(cfg.body)
+    return body.gravity_model(cfg.filter_gravity), (body.spin_rate, body.spin_accel)
+
+
 def _track_case(
     cfg: NavScenario, truth: Truth, filt: str | FilterSpec, seed: int, i: int
 ) -> dict[str, Any]:
     rng = case_rng(seed, i)
+    grav, spin = _filter_field(cfg, truth)
     man = None
     if cfg.maneuver is not None:
         man = [(cfg.maneuver.time_h * 3600.0, np.asarray(cfg.maneuver.dv_m_s))]

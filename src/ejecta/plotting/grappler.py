@@ -8,6 +8,7 @@ points or ellipsoid, the bus face as a square), in the bus frame.
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -151,7 +152,9 @@ def sequence_figure(gm: Any, log: dict[str, np.ndarray], n_frames: int = 6) -> F
 def render_frames(gm: Any, log: dict[str, np.ndarray], n_frames: int = 6) -> list[np.ndarray]:
     """RGB images of the sequence from MuJoCo's offscreen renderer; [] if no GL backend works."""
     try:
-        renderer = mujoco.Renderer(gm.model, 360, 480)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # GLFW/EGL complain loudly when no display exists
+            renderer = mujoco.Renderer(gm.model, 360, 480)
     except Exception:  # noqa: BLE001 - any GL failure means: no renderer here
         return []
     frames = []

@@ -8,7 +8,9 @@ Two interchangeable allocators (registry :data:`ALLOCATORS`):
     every thrust non-negative, ``x = x0 + alpha v``. Saturation: the result is linear in ``w``,
     so an over-limit command is scaled down along its own direction until every thrust fits.
 ``"lp"``
-    Minimum-fuel linear programming (Bodson 2002, JGCD 25(4) 703-711; scipy HiGHS):
+    Minimum-fuel linear programming (Bodson 2002, JGCD 25(4) 703-711), solved by a small numba
+    bounded-variable simplex (:func:`ejecta.core.thrusters.lp_box`, ~100x faster than a scipy
+    call on these 6-row problems) with scipy HiGHS as the fallback:
     ``min sum F_i x_i + M s  s.t.  T x = (1 - s) w, 0 <= x <= 1, 0 <= s <= 1``: the command is met
     exactly with least total thrust when attainable, otherwise scaled along its direction by the
     largest attainable factor (direction-preserving saturation, Durham 1993).
@@ -26,6 +28,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import linprog
 
+from ejecta.core.thrusters import lp_box
 from ejecta.thrusters.analysis import SPAN_TOL, matrix_rank, positive_null_vector
 from ejecta.thrusters.geometry import ThrusterSet, _failed_indices
 
@@ -141,12 +144,16 @@ class LPAllocator(Allocator):
         fmax = layout.max_thrust[self.active] / layout.f_ref
         self._c = np.concatenate([fmax, [self.penalty * max(na, 1)]])
         self._bounds = [(0.0, 1.0)] * na + [(0.0, 1.0)]
+        self._ub = np.ones(na + 1)
 
     def _solve(self, wn: np.ndarray) -> tuple[np.ndarray, float]:
         na = self.active.size
         if not np.any(wn):
             return np.zeros(na), 1.0
         a_eq = np.hstack([self._A, wn[:, None]])
+        x, status = lp_box(self._c, a_eq, wn, self._ub, 50 * (na + 7))
+        if status == 0:
+            return x[:na], 1.0 - float(x[-1])
         res = linprog(self._c, A_eq=a_eq, b_eq=wn, bounds=self._bounds, method="highs")
         if res.status != 0:  # pragma: no cover - s = 1, x = 0 is always feasible
             return np.zeros(na), 0.0

@@ -221,6 +221,28 @@ class ThrusterSet:
             name=name or d.get("name", "layout"),
         )
 
+    def to_toml(self, path: str | Path) -> Path:
+        """Write the layout as TOML (same keys as the JSON format)."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        lines = []
+        # JSON scalars, strings and nested lists are valid TOML values.
+        for key, val in self.to_dict().items():
+            lines.append(f"{key} = {json.dumps(val)}")
+        path.write_text("\n".join(lines) + "\n")
+        return path
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> ThrusterSet:
+        """Read a layout TOML file written by :meth:`to_toml` (or by hand, same keys)."""
+        import tomllib
+
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(f"layout file not found: {path}")
+        data = tomllib.loads(path.read_text())
+        return cls.from_dict(data, name=data.get("name", path.stem))
+
     @classmethod
     def from_json(cls, path: str | Path) -> ThrusterSet:
         """Read a layout JSON file (acceptance format)."""
@@ -284,10 +306,12 @@ def available_layouts() -> list[str]:
 
 
 def load_layout(name: str) -> ThrusterSet:
-    """Load a shipped layout by name (see :func:`available_layouts`) or from a JSON path."""
+    """Load a shipped layout by name (see :func:`available_layouts`) or a .json / .toml path."""
     p = Path(name)
     if p.suffix == ".json" and p.is_file():
         return ThrusterSet.from_json(p)
+    if p.suffix == ".toml" and p.is_file():
+        return ThrusterSet.from_toml(p)
     names = available_layouts()
     if name not in names:
         raise KeyError(f"unknown layout {name!r}; shipped layouts: {names}")

@@ -1,0 +1,85 @@
+"""``ejecta guidance``: train and evaluate Lambert surrogates, fly the closed-loop intercept."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import typer
+
+app = typer.Typer(
+    help="Neural-network Lambert guidance: train (Levenberg-Marquardt), evaluate, intercept.",
+    no_args_is_help=True,
+)
+
+
+@app.command("train")
+def train_cmd(
+    scenario: Path = typer.Argument(..., help="Scenario TOML (see scenarios/guidance_*.toml)."),
+    out: Path | None = typer.Option(None, "--out", help="Result folder (default: the scenario's)."),
+) -> None:
+    """Generate the data set, train the networks, evaluate them, write model and results."""
+    from ejecta.config import ConfigError, load_toml
+    from ejecta.guidance.config import TrainScenario
+    from ejecta.guidance.study import run_train_scenario
+
+    try:
+        cfg = load_toml(scenario, TrainScenario)
+    except ConfigError as err:
+        raise typer.BadParameter(str(err)) from None
+    summary = run_train_scenario(cfg, out)
+    m = summary["metrics"]
+    typer.echo(
+        f"trained {summary['n_weights']} weights in {summary['train_seconds']:.1f} s; test rms "
+        f"{100 * m['rms_velocity_component_m_s']:.4f} cm/s per velocity component, "
+        f"r_min rms {m['rms_r_min_m']:.3f} m; results in {out or cfg.out}"
+    )
+
+
+@app.command("evaluate")
+def evaluate_cmd(
+    model: str = typer.Argument("default", help="Model .npz, or 'default' for the shipped one."),
+    n: int = typer.Option(10000, "--n", help="Test problems drawn from the model's domain."),
+    seed: int = typer.Option(7, "--seed", help="Seed of the test set."),
+) -> None:
+    """Print a model's test errors (JSON): rms, worst cases, where the errors sit."""
+    from ejecta.guidance import Surrogate, default_surrogate_path
+    from ejecta.guidance.study import evaluate_model
+
+    path = default_surrogate_path() if model == "default" else model
+    if not Path(path).is_file():
+        raise typer.BadParameter(f"model file not found: {path}")
+    typer.echo(json.dumps(evaluate_model(Surrogate.load(path), n, seed), indent=2))
+
+
+@app.command("intercept")
+def intercept_cmd(
+    model: str = typer.Option("default", "--model", help="Surrogate .npz or 'default'."),
+    mc: int = typer.Option(0, "--mc", help="Monte Carlo cases (0: only the paper's case)."),
+    seed: int = typer.Option(1, "--seed", help="Monte Carlo root seed."),
+    figure: Path | None = typer.Option(None, "--figure", help="Save the Figure-9 plot here."),
+) -> None:
+    """Closed-loop intercept, re-planning every 1250 s: networks vs exact Lambert."""
+    from ejecta.guidance import Surrogate, default_surrogate_path
+    from ejecta.guidance.closed_loop import (
+        lambert_planner,
+        monte_carlo,
+        paper_case,
+        simulate_intercept,
+        summarize_monte_carlo,
+        surrogate_planner,
+    )
+
+    sur = Surrogate.load(default_surrogate_path() if model == "default" else model)
+    case = paper_case(sur.mu)
+    planners = {"lambert": lambert_planner(sur.mu), "network": surrogate_planner(sur)}
+    res = {k: simulate_intercept(**case, planner=p) for k, p in planners.items()}
+    out = {k: {"miss_m": r.miss_m, "dv_total_m_s": r.dv_total_m_s} for k, r in res.items()}
+    if figure is not None:
+        from ejecta.plotting.guidance import intercept_figure
+
+        intercept_figure(res["lambert"], res["network"]).savefig(figure, dpi=120)
+    if mc > 0:
+        stats = monte_carlo(mc, seed, planners, mu=sur.mu)
+        out["monte_carlo"] = summarize_monte_carlo(monte_carlo(mc, seed, planners, mu=sur.mu))
+    typer.echo(json.dumps(out, indent=2))

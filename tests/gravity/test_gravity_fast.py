@@ -1,0 +1,134 @@
+"""Fast field model (B-spline grid + harmonics) against the exact polyhedron.
+
+The test grid is coarse (h = R_B/16, lower harmonic degrees) so that it precomputes in seconds;
+the default resolution is checked by the slow test and benchmarks/bench_gravity.py.
+"""
+
+import numpy as np
+import pytest
+from numba import njit
+
+from ejecta.body import Body
+from ejecta.gravity import FastGravity
+from ejecta.gravity.fast import cache_key
+
+COARSE = {"degree": 12, "node_degree": 16, "r_in": 1.3, "r_out": 1.4, "poly_radius": 1.2}
+
+
+@pytest.fixture(scope="module")
+def body():
+    return Body.default("bennu")
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory):
+    return tmp_path_factory.mktemp("ejecta_cache")
+
+
+@pytest.fixture(scope="module")
+def fast(body, cache):
+    mp = pytest.MonkeyPatch()
+    mp.setenv("EJECTA_CACHE_DIR", str(cache))
+    h = body.shape.max_radius / 16
+    g = FastGravity(body.shape, spacing=h, exact_below=8.0, **COARSE)
+    yield g
+    mp.undo()
+
+
+def _surface_offsets(body, rng, n, alt):
+    lat = np.degrees(np.arcsin(rng.uniform(-1, 1, n)))
+    lon = rng.uniform(-180, 180, n)
+    r, _, nrm = body.surface_point(lat, lon)
+    return r + alt * nrm
+
+
+def test_error_against_polyhedron(body, fast):
+    poly = body.gravity_model("polyhedron")
+    rng = np.random.default_rng(30)
+
+    def err(p):
+        return fast.error_stats(p, poly)["max"]
+
+    # Within exact_below of the surface the polyhedron itself is used.
+    p = _surface_offsets(body, rng, 300, 2.0)
+    assert err(p) == 0.0
+    # Coarse grid (h = 17.7 m): error bound 3e-3 above 8 m, 1e-3 above 30 m (measured 2.1e-3,
+    # 4e-4); harmonics region < 1e-5.
+    assert err(_surface_offsets(body, rng, 300, 10.0)) < 3e-3
+    assert err(_surface_offsets(body, rng, 300, 30.0)) < 1e-3
+    u = rng.normal(size=(300, 3))
+    u /= np.linalg.norm(u, axis=1)[:, None]
+    far = u * rng.uniform(1.5, 10.0, 300)[:, None] * body.shape.max_radius
+    assert err(far) < 1e-5
+    blend = u * rng.uniform(1.2, 1.5, 300)[:, None] * body.shape.max_radius
+    assert err(blend) < 1e-3
+
+
+def test_field_is_conservative(body, fast):
+    # a = grad U exactly (B-spline gradient, blended by the gradient of the blend).
+    rng = np.random.default_rng(31)
+    u = rng.normal(size=(40, 3))
+    u /= np.linalg.norm(u, axis=1)[:, None]
+    p = u * rng.uniform(1.05, 1.6, 40)[:, None] * body.shape.max_radius
+    h = 1e-3
+    fd = np.stack(
+        [(fast.potential(p + h * e) - fast.potential(p - h * e)) / (2 * h) for e in np.eye(3)],
+        axis=1,
+    )
+    a = fast.acceleration(p)
+    np.testing.assert_allclose(a, fd, rtol=1e-5, atol=1e-6 * np.abs(a).max())
+
+
+def test_cache_round_trip(body, fast, cache, monkeypatch):
+    monkeypatch.setenv("EJECTA_CACHE_DIR", str(cache))
+    assert fast.cache_path.is_file() and fast.cache_path.parent == cache
+    again = FastGravity(body.shape, spacing=fast.spacing, exact_below=8.0, **COARSE)
+    assert again.from_cache and again.cache_path == fast.cache_path
+    np.testing.assert_array_equal(again.kernel_data[0], fast.kernel_data[0])
+    key = cache_key(body.shape, body.density, fast.options)
+    assert key in fast.cache_path.name
+    assert cache_key(body.shape, body.density, {**fast.options, "degree": 10}) != key
+    assert cache_key(body.shape, 1.01 * body.density, fast.options) != key
+
+
+@njit
+def _kernel_loop(kernel, data, pts):
+    out = np.empty_like(pts)
+    for i in range(pts.shape[0]):
+        kernel(pts[i], data, out[i])
+    return out
+
+
+def test_kernel_convention_in_jitted_code(body, fast):
+    rng = np.random.default_rng(32)
+    pts = _surface_offsets(body, rng, 50, 15.0)
+    np.testing.assert_allclose(
+        _kernel_loop(fast.kernel, fast.kernel_data, pts), fast.acceleration(pts), rtol=1e-14
+    )
+    poly = body.gravity_model("polyhedron")
+    np.testing.assert_allclose(
+        _kernel_loop(poly.kernel, poly.kernel_data, pts), poly.acceleration(pts), rtol=1e-14
+    )
+
+
+def test_bad_options(body):
+    with pytest.raises(ValueError, match="spacing"):
+        FastGravity(body.shape, spacing=1000.0, use_cache=False)
+    with pytest.raises(ValueError, match="r_in"):
+        FastGravity(body.shape, r_in=1.5, r_out=1.4, use_cache=False)
+
+
+@pytest.mark.slow
+def test_default_resolution_meets_1e3_from_surface_to_10_radii(body, tmp_path, monkeypatch):
+    monkeypatch.setenv("EJECTA_CACHE_DIR", str(tmp_path))
+    fast = body.gravity_model("fast")
+    poly = body.gravity_model("polyhedron")
+    rng = np.random.default_rng(33)
+    worst = 0.0
+    for alt in (0.0, 0.5, 1, 2, 4, 6, 10, 20, 50, 100):
+        worst = max(worst, fast.error_stats(_surface_offsets(body, rng, 500, alt), poly)["max"])
+    u = rng.normal(size=(2000, 3))
+    u /= np.linalg.norm(u, axis=1)[:, None]
+    p = u * rng.uniform(1.0, 10.0, 2000)[:, None] * body.shape.max_radius
+    worst = max(worst, fast.error_stats(p, poly)["max"])
+    assert worst < 1e-3
