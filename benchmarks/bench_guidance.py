@@ -143,7 +143,9 @@ def main():
         rows["paper 7x16-8 raw: numpy batch predict (features + nets)"],
     )
     verdict = "cheaper" if cheaper < ref else "NOT cheaper"
-    print(f"verdict: the paper's networks are {verdict} than solve_batch here ({cheaper / ref:.2f}x)")
+    print(
+        f"verdict: the paper's networks are {verdict} than solve_batch here ({cheaper / ref:.2f}x)"
+    )
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(

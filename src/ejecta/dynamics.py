@@ -10,7 +10,8 @@ orbit (:mod:`ejecta.ephemeris`).
 Events: impact on the polyhedral surface (landing facet, planetocentric latitude/longitude, time
 located on the dense output), escape (positive two-body energy beyond ``escape_radius``), end
 time. Numerics: DOP853 in numba with SciPy's step control, so ``rtol``/``atol`` mean what they mean
-for ``scipy.integrate.solve_ivp(method="DOP853")``.
+for ``scipy.integrate.solve_ivp(method="DOP853")``; particles are spread over threads (the
+kernel runs without the GIL). Results do not depend on the thread count.
 
 Frames and times: N coincides with B at t = 0 (not at ``t0``), so states at ``t0 != 0`` are in N
 axes rotated by theta(t0) from B. ``t_max`` is an absolute end time on the same clock as ``t0``.
@@ -25,6 +26,7 @@ import os
 import sys
 import threading
 import weakref
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from enum import IntEnum
 from pathlib import Path
@@ -422,7 +424,7 @@ def propagate_batch(
     max_steps: int = 1_000_000,
     threads: int | None = None,
 ) -> PropagationResult:
-    """Propagate many particles to impact, escape or ``t_max`` (numba DOP853, prange).
+    """Propagate many particles to impact, escape or ``t_max`` (numba DOP853, threads).
 
     Parameters
     ----------
@@ -469,7 +471,8 @@ def propagate_batch(
     max_steps : int
         Accepted steps per particle before giving up (``status`` says ``MAX_STEPS``).
     threads : int, optional
-        numba threads for this call (default: numba's setting).
+        Threads for this call (default ``numba.get_num_threads()``, i.e. the cores or
+        ``NUMBA_NUM_THREADS``); 1 inside Dask workers that already use every core.
 
     Returns
     -------
@@ -566,23 +569,26 @@ def propagate_batch(
     status = np.zeros(n, np.int8)
 
     integ = integrator_for(model.kernel)
-    old_threads = numba.get_num_threads()
-    if threads is not None:
-        numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
-    # Particles differ a lot in cost (re-impact in minutes vs days in orbit): hand them out one
-    # at a time rather than in static halves.
-    numba.set_parallel_chunksize(1)
-    try:
-        integ.propagate_batch_kernel(
-            x0, t0a, tmax, fr, w0, wdot, model.kernel_data, mu, k_srp, bool(tide), GM_SUN,
-            st, sr, sv, bool(surface), sg, float(surface_tol), float(sample_len),
-            float(escape_radius), float(rtol), atol_a, float(h_max), int(max_steps), out_t,
-            outcome, t_end, x_end, r_end_b, facet, max_r, revs, traj, valid, nsteps, status,
-        )  # fmt: skip
-    finally:
-        numba.set_parallel_chunksize(0)
-        if threads is not None:
-            numba.set_num_threads(old_threads)
+    args = (
+        x0, t0a, tmax, fr, w0, wdot, model.kernel_data, mu, k_srp, bool(tide), GM_SUN,
+        st, sr, sv, bool(surface), sg, float(surface_tol), float(sample_len),
+        float(escape_radius), float(rtol), atol_a, float(h_max), int(max_steps), out_t,
+        outcome, t_end, x_end, r_end_b, facet, max_r, revs, traj, valid, nsteps, status,
+    )  # fmt: skip
+    nthreads = numba.get_num_threads() if threads is None else int(threads)
+    if nthreads < 1:
+        raise ValueError(f"threads must be >= 1, got {threads}")
+    nthreads = min(nthreads, n)
+    if nthreads == 1:
+        integ.propagate_batch_kernel(np.arange(n, dtype=np.int64), *args)
+    else:
+        # Particle costs differ by orders of magnitude (a re-impact in minutes, an orbit for
+        # days): small chunks handed out on demand keep the threads busy to the end.
+        chunk = max(1, n // (16 * nthreads))
+        chunks = [np.arange(a, min(n, a + chunk), dtype=np.int64) for a in range(0, n, chunk)]
+        with ThreadPoolExecutor(max_workers=nthreads) as pool:
+            for fut in [pool.submit(integ.propagate_batch_kernel, c, *args) for c in chunks]:
+                fut.result()
 
     bad = np.flatnonzero(status == Status.START_INSIDE)
     if bad.size:

@@ -88,6 +88,7 @@ def test_cache_round_trip(body, fast, cache, monkeypatch):
     key = cache_key(body.shape, body.density, fast.options)
     assert key in fast.cache_path.name
     assert cache_key(body.shape, body.density, {**fast.options, "degree": 10}) != key
+    assert cache_key(body.shape, body.density, {**fast.options, "tol": 1e-4}) == key
     assert cache_key(body.shape, 1.01 * body.density, fast.options) != key
 
 

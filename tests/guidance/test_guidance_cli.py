@@ -1,4 +1,4 @@
-"""`ejecta guidance train / evaluate / intercept` end to end at small size; every scenario parses."""
+"""`ejecta guidance train / evaluate / intercept` end to end at small size; scenarios parse."""
 
 import json
 from pathlib import Path
@@ -22,11 +22,13 @@ def test_every_guidance_scenario_validates(path):
 
 
 def test_train_small_scenario_end_to_end(tmp_path):
-    res = runner.invoke(app, ["guidance", "train", str(SCEN / "guidance_small.toml"), "--out", str(tmp_path)])
+    res = runner.invoke(
+        app, ["guidance", "train", str(SCEN / "guidance_small.toml"), "--out", str(tmp_path)]
+    )
     assert res.exit_code == 0, res.output
     hist = read_table(tmp_path / "history.parquet")
     assert {"epoch", "rms_train", "mu", "net"} <= set(hist.columns)
-    assert len(read_table(tmp_path / "sweep.parquet")) == 1
+    assert len(read_table(tmp_path / "sweep.parquet")) == 2  # main width + swept width
     man = read_manifest(tmp_path)
     assert man["seed"] == 5 and man["metrics"]["n_test"] == 300
     res = runner.invoke(app, ["guidance", "evaluate", str(tmp_path / "model.npz"), "--n", "200"])

@@ -25,18 +25,26 @@ def test_exact_lambert_intercepts_and_replans_are_free():
     assert res.dv_total_m_s > 0.01
 
 
-def test_network_guidance_corrects_its_own_errors():
+def test_network_guidance_miss_is_set_by_the_last_replan():
     case = paper_case()
     model = load_default_surrogate()
     exact = simulate_intercept(**case, planner=lambert_planner(case["mu"]))
     net = simulate_intercept(**case, planner=surrogate_planner(model))
-    # Miss set by the last re-plan's error (~1e-3 m/s over 1250 s), far below a metre-class
-    # grappler envelope; total Delta-v close to the exact one.
     assert net.miss_m < 5.0
     assert abs(net.dv_total_m_s - exact.dv_total_m_s) < 0.01
-    # Re-planning matters: one open-loop network burn misses by more.
-    once = simulate_intercept(**case, planner=surrogate_planner(model), replan_dt=1e9)
-    assert once.miss_m > net.miss_m
+    # Each re-plan cancels the earlier network errors; what is left is the last one's velocity
+    # error flown for the remaining time (to first order: |dv_last| * tof_last, within 2x).
+    from ejecta.core.kepler import propagate_kepler
+    from ejecta.lambert import solve
+
+    r_t, _ = propagate_kepler(case["mu"], case["r_p0"], case["v_p0"], case["t_final"])
+    r_last, t_last = net.plan_positions[-1], net.burn_times[-1]
+    tof = case["t_final"] - t_last
+    dv = np.linalg.norm(
+        solve(case["mu"], r_last, r_t, tof)[0]
+        - model.predict(r_last[None], r_t[None], np.array([tof]))[0][0]
+    )
+    assert 0.5 * dv * tof <= net.miss_m <= 2.0 * dv * tof
     fig = intercept_figure(exact, net)
     assert fig.axes
 

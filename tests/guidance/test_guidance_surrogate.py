@@ -61,9 +61,10 @@ def test_features_round_trip_exactly(name):
     assert enc.x.shape == (200, f.n_in)
     y = f.targets(enc, d["v1"], d["v2"], d["r_min"])
     v1, v2, rmin = f.decode(enc, y)
-    np.testing.assert_allclose(v1, d["v1"], atol=1e-14)
-    np.testing.assert_allclose(v2, d["v2"], atol=1e-14)
-    np.testing.assert_allclose(rmin, d["r_min"], rtol=1e-14)
+    np.testing.assert_allclose(v1, d["v1"], atol=1e-13)
+    np.testing.assert_allclose(v2, d["v2"], atol=1e-13)
+    # izzo recomputes r_min from the reconstructed v1 (exact formula, rounding-level v1 change)
+    np.testing.assert_allclose(rmin, d["r_min"], rtol=1e-9)
 
 
 def test_tiny_training_save_load(tmp_path):
@@ -95,7 +96,7 @@ def test_default_surrogate_accuracy_in_domain():
     assert v1.shape == (3000, 3) and v2.shape == (3000, 3) and rmin.shape == (3000,)
     comp = np.concatenate([v1 - te["v1"], v2 - te["v2"]], axis=1)
     rms = np.sqrt(np.mean(comp**2))
-    assert rms < 0.001  # 0.1 cm/s (the target is 0.05 cm/s; see the benchmark report)
+    assert rms < 0.0005  # the target, 0.05 cm/s (the shipped model reaches ~0.0075)
     assert np.sqrt(np.mean((rmin - te["r_min"]) ** 2)) < 5.0  # metres
     assert model.n_weights <= 1911  # no more weights than the paper's seven networks
     assert np.all(model.in_domain(te["r1"], te["r2"], te["tof"]))

@@ -60,3 +60,6 @@ app.add_typer(_grapple.app, name="grapple")
 from ejecta.cli import guidance as _guidance  # noqa: E402
 
 app.add_typer(_guidance.app, name="guidance")
+from ejecta.cli import table as _table  # noqa: E402
+
+app.add_typer(_table.app, name="table")

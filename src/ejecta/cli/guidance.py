@@ -80,6 +80,5 @@ def intercept_cmd(
 
         intercept_figure(res["lambert"], res["network"]).savefig(figure, dpi=120)
     if mc > 0:
-        stats = monte_carlo(mc, seed, planners, mu=sur.mu)
         out["monte_carlo"] = summarize_monte_carlo(monte_carlo(mc, seed, planners, mu=sur.mu))
     typer.echo(json.dumps(out, indent=2))

@@ -33,6 +33,22 @@ from numba import njit, prange
 from ejecta.core import polyhedron as _poly
 
 
+@njit(cache=True, fastmath=True, inline="always")
+def _bspline4(t: float) -> tuple:
+    """Cubic B-spline weights of the 4 nodes around fractional position t and their derivatives."""
+    s = 1.0 - t
+    t2 = t * t
+    w0 = s * s * s / 6.0
+    w1 = (3.0 * t2 * t - 6.0 * t2 + 4.0) / 6.0
+    w2 = (-3.0 * t2 * t + 3.0 * t2 + 3.0 * t + 1.0) / 6.0
+    w3 = t2 * t / 6.0
+    d0 = -0.5 * s * s
+    d1 = 1.5 * t2 - 2.0 * t
+    d2 = -1.5 * t2 + t + 0.5
+    d3 = 0.5 * t2
+    return (w0, w1, w2, w3), (d0, d1, d2, d3)
+
+
 @njit(cache=True, fastmath=True)
 def _spline_eval(
     r: np.ndarray, coef: np.ndarray, lo: np.ndarray, inv_h: float, out: np.ndarray
@@ -43,38 +59,21 @@ def _spline_eval(
     ix = int(math.floor(ux))
     iy = int(math.floor(uy))
     iz = int(math.floor(uz))
-    tx = ux - ix
-    ty = uy - iy
-    tz = uz - iz
-    wx = np.empty(4)
-    wy = np.empty(4)
-    wz = np.empty(4)
-    dx = np.empty(4)
-    dy = np.empty(4)
-    dz = np.empty(4)
-    for t, w, d in ((tx, wx, dx), (ty, wy, dy), (tz, wz, dz)):
-        s = 1.0 - t
-        t2 = t * t
-        w[0] = s * s * s / 6.0
-        w[1] = (3.0 * t2 * t - 6.0 * t2 + 4.0) / 6.0
-        w[2] = (-3.0 * t2 * t + 3.0 * t2 + 3.0 * t + 1.0) / 6.0
-        w[3] = t2 * t / 6.0
-        d[0] = -0.5 * s * s
-        d[1] = 1.5 * t2 - 2.0 * t
-        d[2] = -1.5 * t2 + t + 0.5
-        d[3] = 0.5 * t2
+    wx, dx = _bspline4(ux - ix)
+    wy, dy = _bspline4(uy - iy)
+    wz, dz = _bspline4(uz - iz)
     u = 0.0
     gx = 0.0
     gy = 0.0
     gz = 0.0
     for a in range(4):
         for b in range(4):
-            su = 0.0
-            sdz = 0.0
-            for c in range(4):
-                cv = coef[ix - 1 + a, iy - 1 + b, iz - 1 + c]
-                su += cv * wz[c]
-                sdz += cv * dz[c]
+            c0 = coef[ix - 1 + a, iy - 1 + b, iz - 1]
+            c1 = coef[ix - 1 + a, iy - 1 + b, iz]
+            c2 = coef[ix - 1 + a, iy - 1 + b, iz + 1]
+            c3 = coef[ix - 1 + a, iy - 1 + b, iz + 2]
+            su = c0 * wz[0] + c1 * wz[1] + c2 * wz[2] + c3 * wz[3]
+            sdz = c0 * dz[0] + c1 * dz[1] + c2 * dz[2] + c3 * dz[3]
             wab = wx[a] * wy[b]
             u += wab * su
             gx += dx[a] * wy[b] * su

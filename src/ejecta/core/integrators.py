@@ -45,7 +45,7 @@ Events (checked after every accepted step):
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from ejecta.constants._body import AU
 from ejecta.core import dop853_coefficients as _dc
@@ -920,8 +920,9 @@ def _propagate_one(
     status[i] = st_code
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, nogil=True)
 def propagate_batch_kernel(
+    idx: np.ndarray,
     x0: np.ndarray,
     t0: np.ndarray,
     tmax: np.ndarray,
@@ -958,10 +959,15 @@ def propagate_batch_kernel(
     nsteps: np.ndarray,
     status: np.ndarray,
 ) -> None:
-    """Propagate N particles (prange over particles); see the module docstring.
+    """Propagate the particles ``idx`` of a batch; see the module docstring.
+
+    Runs without the GIL, so the caller spreads chunks of ``idx`` over threads (dynamic load
+    balancing: particle costs differ by orders of magnitude). A ``parallel=True`` prange version
+    doubled the first-call compile time (~60 s instead of ~30 s here) for static scheduling.
 
     Parameters
     ----------
+    idx : (K,) int64 indices of the particles to propagate.
     x0 : (N, 6) initial states in the integration frame [m, m/s]; t0, tmax : (N,) [s].
     frame : 0 inertial N, 1 body-fixed B.  w0 [rad/s], wdot [rad/s^2]: spin.
     gdata : gravity kernel data; mu [m^3/s^2] for the escape energy.
@@ -974,8 +980,8 @@ def propagate_batch_kernel(
     esc_radius [m]; rtol; atol (6,); h_max [s]; max_steps; out_times (T,) [s].
     The remaining arguments are outputs, row i for particle i.
     """
-    n = x0.shape[0]
-    for i in prange(n):
+    for k in range(idx.shape[0]):
+        i = idx[k]
         _propagate_one(
             i,
             x0,

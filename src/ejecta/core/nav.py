@@ -25,6 +25,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+# The field-model filters call the module global ``_gravity_accel``; ``ejecta.nav.kernels_for``
+# writes a copy of this module with the line below pointing at another gravity kernel, so that
+# numba's on-disk cache works for every kernel (a dispatcher passed as an argument would be
+# recompiled in every process). Keep the line exactly as it is.
+from ejecta.core.point_mass import accel_into as _gravity_accel  # NAV-GRAVITY-KERNEL-LINE
+
 # ----------------------------------------------------------------------------------------------
 # point-mass dynamics
 
@@ -225,7 +231,6 @@ def verlet_jac(y: np.ndarray, dt: float, n_sub: int, mu: float, Phi: np.ndarray)
 
 @njit(cache=True)
 def field_accel_grad(
-    kern: object,
     kdata: tuple,
     t: float,
     spin: np.ndarray,
@@ -250,7 +255,7 @@ def field_accel_grad(
     rb[0] = c * r[0] + s * r[1]
     rb[1] = -s * r[0] + c * r[1]
     rb[2] = r[2]
-    kern(rb, kdata, ab)
+    _gravity_accel(rb, kdata, ab)
     a[0] = c * ab[0] - s * ab[1]
     a[1] = s * ab[0] + c * ab[1]
     a[2] = ab[2]
@@ -258,9 +263,9 @@ def field_accel_grad(
     GB = np.empty((3, 3))
     for j in range(3):
         rb[j] += d
-        kern(rb, kdata, gp)
+        _gravity_accel(rb, kdata, gp)
         rb[j] -= 2.0 * d
-        kern(rb, kdata, gm)
+        _gravity_accel(rb, kdata, gm)
         rb[j] += d
         for i in range(3):
             GB[i, j] = (gp[i] - gm[i]) / (2.0 * d)
@@ -291,7 +296,6 @@ def field_accel_grad(
 
 @njit(cache=True)
 def _stm_deriv_field(
-    kern: object,
     kdata: tuple,
     t: float,
     spin: np.ndarray,
@@ -303,7 +307,7 @@ def _stm_deriv_field(
 ) -> None:
     a = np.empty(3)
     G = np.empty((3, 3))
-    field_accel_grad(kern, kdata, t, spin, y[:3], a, G, work)
+    field_accel_grad(kdata, t, spin, y[:3], a, G, work)
     for i in range(3):
         dy[i] = y[3 + i]
         dy[3 + i] = a[i]
@@ -315,7 +319,6 @@ def _stm_deriv_field(
 
 @njit(cache=True)
 def rk4_stm_field(
-    kern: object,
     kdata: tuple,
     t0: float,
     spin: np.ndarray,
@@ -340,13 +343,13 @@ def rk4_stm_field(
     work = np.empty(12)
     t = t0
     for _ in range(n_sub):
-        _stm_deriv_field(kern, kdata, t, spin, y, F, k1, K1, work)
+        _stm_deriv_field(kdata, t, spin, y, F, k1, K1, work)
         _axpy_stage(y, F, 0.5 * h, k1, K1, yt, Ft)
-        _stm_deriv_field(kern, kdata, t + 0.5 * h, spin, yt, Ft, k2, K2, work)
+        _stm_deriv_field(kdata, t + 0.5 * h, spin, yt, Ft, k2, K2, work)
         _axpy_stage(y, F, 0.5 * h, k2, K2, yt, Ft)
-        _stm_deriv_field(kern, kdata, t + 0.5 * h, spin, yt, Ft, k3, K3, work)
+        _stm_deriv_field(kdata, t + 0.5 * h, spin, yt, Ft, k3, K3, work)
         _axpy_stage(y, F, h, k3, K3, yt, Ft)
-        _stm_deriv_field(kern, kdata, t + h, spin, yt, Ft, k4, K4, work)
+        _stm_deriv_field(kdata, t + h, spin, yt, Ft, k4, K4, work)
         c = h / 6.0
         for i in range(6):
             y[i] += c * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
@@ -548,7 +551,6 @@ def _predict(
     Phi: np.ndarray,
     tmp: np.ndarray,
     use_field: bool,
-    kern: object,
     kdata: tuple,
     spin: np.ndarray,
 ) -> None:
@@ -560,7 +562,7 @@ def _predict(
         if nb == 9:
             verlet_jac(x[o : o + nb], dt, n_sub, mu, blk)
         elif use_field:
-            rk4_stm_field(kern, kdata, t0, spin, x[o : o + nb], dt, n_sub, blk)
+            rk4_stm_field(kdata, t0, spin, x[o : o + nb], dt, n_sub, blk)
         else:
             rk4_stm(x[o : o + nb], dt, n_sub, mu, blk)
     # P <- Phi P Phi^T exploiting the block-diagonal Phi
@@ -625,7 +627,6 @@ def run_filter(
     K_sched: np.ndarray,
     store_K: bool,
     use_field: bool,
-    kern: object,
     kdata: tuple,
     spin: np.ndarray,
 ) -> tuple:
@@ -656,8 +657,9 @@ def run_filter(
         NIS threshold above which a measurement is rejected (<= 0 disables gating).
     max_rejects : int
         Consecutive rejections after which the track is declared lost.
-    use_field, kern, kdata, spin
-        12-state models: propagate with the body-fixed gravity kernel ``kern(r_B, kdata, out)``
+    use_field, kdata, spin
+        12-state models: propagate with the module's body-fixed gravity kernel
+        ``_gravity_accel(r_B, kdata, out)``
         on a body spinning at ``spin = [w, wdot]`` (times are from the epoch where N = B)
         instead of the point mass ``mu``.
 
@@ -715,7 +717,6 @@ def run_filter(
                 Phi,
                 tmp,
                 use_field,
-                kern,
                 kdata,
                 spin,
             )

@@ -9,7 +9,9 @@ Success is decided by a test, never by eye (issue 8):
    from the same saved state, with a small force ``m_rock * pull_accel`` on the rock and its
    reaction on the bus for ``pull_time``. It is caged if in every direction it moves, relative to
    the bus, less than ``cage_tolerance`` rock radii and less than half the distance it would
-   drift free. This is the practical form of caging (Rimon & Blake, IJRR 18(9), 1999: the object
+   drift free. With the defaults (0.4 m/s^2 for 0.7 s) a free rock drifts ~10 cm while a caged
+   one moves at most its clearance in the cage, so the two separate clearly. This is the
+   practical form of caging (Rimon & Blake, IJRR 18(9), 1999: the object
    cannot escape the closed-hand configuration), probed with finite pulls rather than computed
    on configuration space, so it also counts friction.
 

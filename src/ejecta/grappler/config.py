@@ -147,11 +147,11 @@ class ControllerConfig(StrictModel):
         0.01, gt=0.0, le=1.0, description="relative speed counted as damped [m/s]"
     )
     pull_accel: float = Field(
-        0.2, gt=0.0, le=10.0, description="cage-test pull, as acceleration of the rock [m/s^2]"
+        0.4, gt=0.0, le=10.0, description="cage-test pull, as acceleration of the rock [m/s^2]"
     )
-    pull_time: float = Field(0.5, gt=0.0, le=5.0, description="cage-test pull duration [s]")
+    pull_time: float = Field(0.7, gt=0.0, le=5.0, description="cage-test pull duration [s]")
     cage_tolerance: float = Field(
-        0.5, gt=0.0, le=2.0, description="allowed pull displacement, in rock radii [-]"
+        1.0, gt=0.0, le=2.0, description="allowed pull displacement, in rock radii [-]"
     )
     t_max: float = Field(30.0, gt=0.0, le=600.0, description="deployment time limit [s]")
 

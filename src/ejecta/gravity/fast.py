@@ -55,8 +55,12 @@ def cache_dir() -> Path:
 
 
 def cache_key(shape: Shape, density: float, options: dict[str, Any]) -> str:
-    """Hash of the mesh, density [kg/m^3], grid options and :data:`CACHE_VERSION`."""
-    payload = {"mesh": shape.mesh_hash(), "density": float(density), "v": CACHE_VERSION, **options}
+    """Hash of the mesh, density [kg/m^3], grid options and :data:`CACHE_VERSION`.
+
+    ``tol`` only affects evaluation and is left out.
+    """
+    opts = {k: v for k, v in options.items() if k != "tol"}
+    payload = {"mesh": shape.mesh_hash(), "density": float(density), "v": CACHE_VERSION, **opts}
     return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:24]
 
 
@@ -82,7 +86,8 @@ class FastGravity(GravityModel):
     poly_radius : float
         Grid nodes with r below ``poly_radius * max_radius`` use the exact polyhedron (1.25).
     tol : float
-        Truncation: the harmonic series stops at the degree n where (R_B/r)^n < tol (1e-5).
+        Truncation: the harmonic series stops at the degree n where (R_B/r)^n < tol (1e-3;
+        the normalised coefficients are below ~1e-2, so the truncation error is ~1e-5).
     exact_below : float
         Distance [m]: points closer than this to the surface (inside or out) are evaluated with
         the exact polyhedron (slower there; near-surface cells carry facet lists so the test is
@@ -108,7 +113,7 @@ class FastGravity(GravityModel):
         degree: int = 20,
         node_degree: int = 30,
         poly_radius: float = 1.25,
-        tol: float = 1e-5,
+        tol: float = 1e-3,
         exact_below: float | None = None,
         use_cache: bool = True,
         progress: Callable[[int, int], None] | None = None,
@@ -153,6 +158,7 @@ class FastGravity(GravityModel):
         self.cache_path = cache_dir() / f"fast_gravity_{cache_key(shape, rho, self.options)}.npz"
         self.precompute_seconds = 0.0
         self.from_cache = False
+        self.node_counts: dict[str, int] = {}
         rref = shape.radius_vol_eq
         if use_cache and self.cache_path.is_file():
             z = np.load(self.cache_path)

@@ -37,7 +37,7 @@ class DomainConfig(StrictModel):
 class NetworkConfig(StrictModel):
     """Architecture: feature set, hidden layer widths, one network per output or one joint."""
 
-    features: Literal["raw", "plane"] = "plane"
+    features: Literal["raw", "plane", "izzo"] = "plane"
     hidden: list[int] = Field(default_factory=lambda: [16, 8])
     separate: bool = True
 

@@ -69,7 +69,15 @@ def run_train_scenario(cfg: TrainScenario, out: str | Path | None = None) -> dic
         "rms_m_s": [],
         "rms_r_min_m": [],
     }
+    if cfg.width_sweep:  # the main model is the sweep's point at its own width
+        sweep_rows["width1"].append(cfg.network.hidden[0])
+        sweep_rows["hidden"].append(str(cfg.network.hidden))
+        sweep_rows["n_weights"].append(model.n_weights)
+        sweep_rows["rms_m_s"].append(metrics["rms_velocity_component_m_s"])
+        sweep_rows["rms_r_min_m"].append(metrics["rms_r_min_m"])
     for w in cfg.width_sweep:
+        if w == cfg.network.hidden[0]:
+            continue
         hidden = [w, *cfg.network.hidden[1:]]
         net = NetworkConfig(
             features=cfg.network.features, hidden=hidden, separate=cfg.network.separate

@@ -26,7 +26,7 @@ COLUMNS: tuple[str, ...] = (
     "t_converged_s", "t_depart_s", "t_arrive_s", "t_contact_s", "t_docked_s",
     "dv_intercept_m_s", "dv_midcourse_m_s", "dv_terminal_m_s", "dv_return_m_s", "dv_total_m_s",
     "propellant_kg", "impulse_n_s", "failed_thruster", "n_replans", "contact_offset_m",
-    "contact_rel_speed_m_s", "align_err_deg", "dock_miss_m", "sample_mass_kg",
+    "contact_closing_speed_m_s", "align_err_deg", "dock_miss_m", "sample_mass_kg",
     "wall_particle_s", "wall_detect_s", "wall_schedule_s", "wall_track_s", "wall_intercept_s",
     "wall_terminal_s", "wall_return_s", "wall_total_s",
 )
@@ -223,7 +223,7 @@ def run_attempt(
     row.update(
         dv_terminal_m_s=term.dv, propellant_kg=term.propellant_kg, impulse_n_s=term.impulse_n_s,
         failed_thruster=term.failed_thruster, contact_offset_m=term.offset_m,
-        contact_rel_speed_m_s=term.rel_speed_m_s, align_err_deg=np.degrees(term.align_err_rad),
+        contact_closing_speed_m_s=term.rel_speed_m_s, align_err_deg=np.degrees(term.align_err_rad),
         t_contact_s=term.t_contact,
     )
     dv_so_far = icp.dv_depart + icp.dv_midcourse + term.dv
@@ -233,7 +233,7 @@ def run_attempt(
         return finish("particle landed first", "landed during terminal approach")
     if not term.feasible:
         return finish("capture failed", "thruster allocation infeasible")
-    if not ph.capture(prov, term, ev["spin_rad_s"], ev["diameter_m"]):
+    if not ph.capture(prov, term, ev["spin_rad_s"], ev["diameter_m"], rng):
         return finish("capture failed", "outside the capture envelope")
 
     # --- 6. return and dock ---------------------------------------------------------------

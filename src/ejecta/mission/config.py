@@ -74,7 +74,7 @@ class GuidanceConfig(StrictModel):
 
     method: Literal["lambert", "surrogate"] = "lambert"
     dv_budget_m_s: float = Field(2.0, gt=0, le=100.0, description="per-sortie budget [m/s]")
-    min_altitude_m: float = Field(20.0, ge=0.0, description="above the Brillouin sphere [m]")
+    min_altitude_m: float = Field(10.0, ge=0.0, description="above the local surface [m]")
     latency_s: float = Field(60.0, ge=0.0, description="planning delay after convergence [s]")
     arrival_margin_s: float = Field(300.0, ge=0.0, description="arrive this long before landing")
     tof_min_s: float = Field(300.0, gt=0)
@@ -100,6 +100,7 @@ class TerminalConfig(StrictModel):
     sigma_pos_m: float = Field(0.002, ge=0.0, description="close-range relative position 1-sigma")
     sigma_vel_m_s: float = Field(0.002, ge=0.0, description="relative velocity 1-sigma [m/s]")
     align_sigma_deg: float = Field(3.0, ge=0.0, le=90.0, description="spin-axis alignment error")
+    approach_speed_m_s: float = Field(0.005, ge=0.0, le=1.0, description="closing speed at contact")
 
 
 class CaptureConfig(StrictModel):

@@ -234,7 +234,7 @@ def capture_rule(
     From the quick MuJoCo model in REFERENCES.md section 7 (3 arms x 6 links, 5 cm rock): captured
     at 0-10 mm offset and 0.5-5 rad/s spin, lost at 15 mm. The offset limit is taken as 12.5 mm
     scaled by diameter / 5 cm (the arms close on a rock of that size), the spin limit 5 rad/s, and
-    the approach speed limit 2 cm/s (an assumption: the arms close in ~0.5 s over ~1 cm).
+    the closing-speed limit 2 cm/s (an assumption: the arms close in ~0.5 s over ~1 cm).
     """
     d = np.asarray(diameter_m, dtype=float)
     lim = 0.0125 * np.clip(d / 0.05, 0.2, 2.0)

@@ -532,8 +532,10 @@ def terminal(
     distance in ``t_close`` [s]. It is delivered in the craft's body axes (z along the spin axis)
     by the thruster layout and allocator, with an optional failed thruster; the allocator's
     shortfall adds to the residual relative velocity at contact. Close-range sensing leaves
-    ``sigma_pos_m`` / ``sigma_vel_m_s`` errors; an alignment error turns spin into lateral surface
-    speed ``spin * d/2 * sin(err)`` [Bernoulli: rigid-body velocity at the rim].
+    ``sigma_pos_m`` / ``sigma_vel_m_s`` errors. The contact state handed to the capture model is
+    the lateral offset, the closing speed along the grappler axis (commanded approach speed +
+    axial velocity error + the rim speed ``spin * d/2 * sin(err)`` that an alignment error
+    ``err`` turns towards the axis: rigid-body kinematics) and the spin rate.
     """
     failed = cfg.failed_thruster
     if failed < 0 and cfg.failure_probability > 0 and rng.random() < cfg.failure_probability:
@@ -548,7 +550,10 @@ def terminal(
     err = np.radians(cfg.align_sigma_deg) * abs(rng.standard_normal())
     lateral = rng.standard_normal(2) * cfg.sigma_pos_m
     vel_err = rng.standard_normal(3) * cfg.sigma_vel_m_s + shortfall
-    rel_speed = float(np.linalg.norm(vel_err) + spin_rate * 0.5 * diameter * np.sin(err))
+    # closing speed along the grappler axis: the commanded approach plus the axial error, plus
+    # the rim speed that a misaligned spin axis sweeps into the approach direction
+    closing = cfg.approach_speed_m_s + vel_err[2] + spin_rate * 0.5 * diameter * np.sin(err)
+    rel_speed = float(max(closing, 0.0))
     return Terminal(
         dv=res1["dv_cost_m_s"] + res2["dv_cost_m_s"],
         propellant_kg=res1["propellant_kg"] + res2["propellant_kg"],
@@ -563,11 +568,14 @@ def terminal(
 
 
 # ----------------------------------------------------------------------------- 6. capture
-def capture(prov: Providers, term: Terminal, spin_rate: float, diameter: float) -> bool:
-    """Phase 5 (capture): the grappler's envelope decides from the relative state at contact."""
+def capture(
+    prov: Providers, term: Terminal, spin_rate: float, diameter: float, rng: np.random.Generator
+) -> bool:
+    """Phase 5 (capture): the grappler's envelope decides from the relative state at contact
+    (lateral offset, closing speed, spin, diameter), or one full MuJoCo simulation."""
     if not term.feasible:
         return False
-    return prov.capture(term.offset_m, term.rel_speed_m_s, spin_rate, diameter)
+    return prov.capture(term.offset_m, term.rel_speed_m_s, spin_rate, diameter, rng)
 
 
 # ----------------------------------------------------------------------------- 7. return

@@ -11,6 +11,7 @@ from __future__ import annotations
 import functools
 import json
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -80,6 +81,7 @@ class Providers:
     _obs_config: Any = None
     _sun_config: Any = None
     _surface_grid: Any = None
+    _run_capture: Any = None
 
     def __post_init__(self) -> None:
         self._resolve_body()
@@ -209,14 +211,50 @@ class Providers:
             self.sources["nav"] = "fallback rule (batch LOS covariance)"
 
     def _resolve_thrusters(self) -> None:
-        self._thrusters = None
-        self.sources["thrusters"] = "fallback ideal rocket"
+        term = self.scenario.terminal
+        try:
+            from ejecta import thrusters as thr
+        except ImportError:
+            self._thrusters = None
+            self.sources["thrusters"] = "fallback ideal rocket"
+            return
+        if term.allocator not in thr.ALLOCATORS:
+            raise ValueError(
+                f"terminal.allocator must be one of {sorted(thr.ALLOCATORS)}, got {term.allocator!r}"
+            )
+        if term.layout == "default":
+            layout = thr.load_default_layout()
+        else:
+            path = Path(term.layout)
+            if not path.is_file():
+                raise FileNotFoundError(f"terminal.layout: no such file {path}")
+            layout = thr.ThrusterSet.from_json(path)
+        if term.failed_thruster >= layout.n:
+            raise ValueError(
+                f"terminal.failed_thruster must be in [-1, {layout.n - 1}], got {term.failed_thruster}"
+            )
+        self._thrusters = (thr.delta_v_plan, layout)
+        self.sources["thrusters"] = (
+            f"ejecta.thrusters.delta_v_plan ({layout.n} thrusters, allocator={term.allocator})"
+        )
 
     def _resolve_capture(self) -> None:
         if self.scenario.capture.model == "mujoco":
-            from ejecta.grappler import run_capture  # noqa: F401  errors before work starts
-        self._envelope = None
-        self.sources["capture"] = "envelope=fallback rule"
+            from ejecta.grappler import run_capture  # errors before work starts
+
+            self._run_capture = run_capture
+            self.sources["capture"] = "ejecta.grappler.run_capture (full MuJoCo simulation)"
+            return
+        try:
+            from ejecta.grappler import load_default_envelope
+
+            self._envelope = load_default_envelope()
+            meta = getattr(self._envelope, "meta", {}) or {}
+            design = meta.get("design", meta.get("name", "default design"))
+            self.sources["capture"] = f"envelope=ejecta.grappler measured ({design})"
+        except (ImportError, FileNotFoundError, OSError, ValueError):
+            self._envelope = None
+            self.sources["capture"] = "envelope=fallback rule"
 
     # ---------------------------------------------------------------- services
     def surface_radius(self, r_N: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -358,22 +396,63 @@ class Providers:
         ev["v0_N"] = v0
         return ev
 
-    def capture(self, offset_m: float, rel_speed: float, spin: float, diameter: float) -> bool:
-        """Capture decision from the relative state at contact."""
-        return bool(fb.capture_rule(np.array([offset_m]), np.array([rel_speed]),
+    def capture(
+        self, offset_m: float, closing_speed: float, spin: float, diameter: float,
+        rng: np.random.Generator,
+    ) -> bool:
+        """Capture decision from the relative state at contact.
+
+        With the grappler's measured envelope the capture probability p (measured fraction,
+        interpolated) decides by a Bernoulli draw; with the full MuJoCo model one simulation runs;
+        otherwise the fallback rule."""
+        if self._envelope is not None:
+            p = float(np.asarray(self._envelope.probability(offset_m, closing_speed, spin,
+                                                            diameter)).ravel()[0])
+            return bool(rng.random() < p)
+        if self._run_capture is not None:
+            res = self._run_capture(rock_size=float(np.clip(diameter, 0.005, 0.15)),
+                                    offset=offset_m, spin=spin, rel_speed=closing_speed,
+                                    seed=int(rng.integers(0, 2**31)))
+            return bool(res["captured"])
+        return bool(fb.capture_rule(np.array([offset_m]), np.array([closing_speed]),
                                     np.array([spin]), np.array([diameter]))[0])
 
     def n_thrusters(self) -> int:
         """Number of thrusters in the layout (for a random single failure)."""
+        if self._thrusters is not None:
+            return int(self._thrusters[1].n)
         return 9
 
     def thrust(self, dv_vec_body: np.ndarray, mass_kg: float, failed: int) -> dict:
-        """Impulse, propellant and achieved Delta-v for a commanded Delta-v (body axes)."""
+        """Deliver a Delta-v (craft body axes) with the layout and allocator.
+
+        Returns ``dv_achieved`` (3,), ``dv_cost_m_s`` (the ideal-rocket Delta-v of the propellant
+        spent: |dv| / efficiency, efficiency = |net force| / sum of thrusts, so opposing and
+        off-axis thrust counts against the budget), ``impulse_n_s``, ``propellant_kg`` and
+        ``feasible`` (False when the remaining thrusters cannot produce that force without
+        torque)."""
+        dv_vec_body = np.asarray(dv_vec_body, dtype=float)
         dv = float(np.linalg.norm(dv_vec_body))
+        term = self.scenario.terminal
+        if self._thrusters is not None:
+            plan_fn, layout = self._thrusters
+            plan = plan_fn(layout, dv_vec_body, mass_kg, term.isp_s, allocator=term.allocator,
+                           failed=None if failed < 0 else failed)
+            if not plan.feasible:
+                return {"dv_achieved": np.zeros(3), "dv_cost_m_s": 0.0, "impulse_n_s": 0.0,
+                        "propellant_kg": 0.0, "feasible": False}
+            eff = max(float(plan.efficiency), 1e-12)
+            return {
+                "dv_achieved": dv_vec_body.copy(),
+                "dv_cost_m_s": dv / eff,
+                "impulse_n_s": float(plan.total_impulse_n_s),
+                "propellant_kg": float(plan.propellant_kg),
+                "feasible": True,
+            }
         eff = 1.0 if failed < 0 else 0.8
-        prop = fb.propellant_ideal(dv, mass_kg, self.scenario.terminal.isp_s, eff)
+        prop = fb.propellant_ideal(dv, mass_kg, term.isp_s, eff)
         return {
-            "dv_achieved": np.asarray(dv_vec_body, dtype=float),
+            "dv_achieved": dv_vec_body.copy(),
             "dv_cost_m_s": dv / eff,
             "impulse_n_s": mass_kg * dv / eff,
             "propellant_kg": prop,

@@ -55,7 +55,6 @@ import numpy as np
 from scipy import stats
 
 from ejecta.core import nav as _k
-from ejecta.core import point_mass as _pm
 from ejecta.nav.measurements import form_code
 
 #: kernel kinds by state model
@@ -327,11 +326,13 @@ class NavFilter:
                 )
             if spin is None:
                 raise ValueError("spin=(rate [rad/s], accel [rad/s^2]) is required with gravity")
-            self._kern, self._kdata = gravity.kernel, gravity.kernel_data
+            from ejecta.nav.kernels import kernels_for
+
+            self._mod, self._kdata = kernels_for(gravity.kernel), gravity.kernel_data
             self._use_field = True
             self._spin = np.array([float(spin[0]), float(spin[1])])
         else:
-            self._kern, self._kdata = _pm.accel_into, (float(mu),)
+            self._mod, self._kdata = _k, (float(mu),)
             self._use_field = False
             self._spin = np.zeros(2)
         if not (np.isfinite(mu) and mu > 0):
@@ -379,7 +380,7 @@ class NavFilter:
         gate: float,
     ) -> tuple:
         n_sub, qpar = self._kernel_args(times)
-        return _k.run_filter(
+        return self._mod.run_filter(
             _KINDS[model],
             x0,
             P0,
@@ -400,7 +401,6 @@ class NavFilter:
             K_sched,
             store_K,
             self._use_field,
-            self._kern,
             self._kdata,
             self._spin,
         )
