@@ -4,9 +4,12 @@ Ours: ``ejecta.environment.run_population`` (numba DOP853, the "fast" field, imp
 12,288-facet polyhedron, all particles), target < 60 s on 2 cores.
 Anchor: scipy ``solve_ivp(method="DOP853")`` with the exact polyhedron gravity
 (``body.gravity_model("polyhedron").acceleration``) and a surface-crossing event, on a random
-subsample of the same particles; its total is *extrapolated* to the whole population from the
-mean time per particle (stated in the output). The subsample's outcomes are also compared
-between both sides (an accuracy check of the fast path).
+subsample of the same particles. scipy on the exact 12,288-facet field needs minutes for one
+multi-day orbiter, so the ratio is taken on the subsample with both sides capped at the same
+``--ref-hours`` horizon (ours: ``propagate_launches`` on the same rows), and the population
+total of the anchor is *extrapolated* as ratio x our full time (stated in the output). The
+subsample's outcomes at that horizon are compared between both sides (an accuracy check of the
+fast path against the exact field).
 
 Run: ``.venv/bin/python benchmarks/bench_environment.py [--quick] [--shape PATH]``;
 writes results/bench/environment.json.
@@ -63,8 +66,9 @@ def scipy_reference(body, row, t_max, rtol):
     rv, vs = body.shape.max_radius, math.sqrt(body.mu / body.shape.max_radius)
     atol = rtol * np.array([rv] * 3 + [vs] * 3 + [1.0])
     tic = time.perf_counter()
-    sol = solve_ivp(rhs, (t0, t0 + t_max), y0, method="DOP853", rtol=rtol, atol=atol,
-                    events=(surface, escape))
+    sol = solve_ivp(
+        rhs, (t0, t0 + t_max), y0, method="DOP853", rtol=rtol, atol=atol, events=(surface, escape)
+    )
     el = time.perf_counter() - tic
     revs = sol.y[6, -1] / (2 * math.pi)
     if revs > 1:
@@ -84,12 +88,19 @@ def main():
     ap.add_argument("--shape", default=str(V20))
     ap.add_argument("--days", type=float, default=None)
     ap.add_argument("--ref", type=int, default=None, help="reference subsample size")
+    ap.add_argument("--ref-hours", type=float, default=6.0, help="horizon of the ratio runs")
     args = ap.parse_args()
     warnings.simplefilter("ignore")
     import numba
 
     from ejecta.body import Body
-    from ejecta.environment import DynamicsConfig, ObservationConfig, run_population
+    from ejecta.environment import (
+        DynamicsConfig,
+        ObservationConfig,
+        SunConfig,
+        propagate_launches,
+        run_population,
+    )
 
     days = args.days or (5.0 if args.quick else 45.0)
     n_ref = args.ref or (4 if args.quick else 12)
@@ -104,8 +115,9 @@ def main():
     numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
     # warm-up: field build (cached on disk) and kernel compilation, outside the timing
     tic = time.perf_counter()
-    run_population("paper", 0.2, 99, body=body, dynamics=dyn,
-                   observation=ObservationConfig(enabled=False))
+    run_population(
+        "paper", 0.2, 99, body=body, dynamics=dyn, observation=ObservationConfig(enabled=False)
+    )
     warm = time.perf_counter() - tic
     tic = time.perf_counter()
     table = run_population("paper", days, 1, body=body, dynamics=dyn, chunk_size=256)
@@ -113,40 +125,72 @@ def main():
     n = len(table)
 
     rng = np.random.default_rng(0)
-    rows = rng.choice(n, size=min(n_ref, n), replace=False)
+    rows = np.sort(rng.choice(n, size=min(n_ref, n), replace=False))
+    h_ref = args.ref_hours * 3600.0
+    sub = table.iloc[rows]
+    dyn_ref = dyn.model_copy(update={"t_max_s": h_ref})
+    propagate_launches(sub.iloc[:1], body, dyn_ref, SunConfig(), None)  # warm
+    tic = time.perf_counter()
+    mine = propagate_launches(sub, body, dyn_ref, SunConfig(), None)
+    ours_sub = time.perf_counter() - tic
     ref_t, agree, details = [], 0, []
-    for i in rows:
+    for k, i in enumerate(rows):
         row = table.iloc[int(i)]
-        out, flight, el = scipy_reference(body, row, t_max, 1e-9)
+        out, flight, el = scipy_reference(body, row, h_ref, 1e-9)
         ref_t.append(el)
-        agree += out == row["outcome"]
-        details.append({"row": int(i), "ours": row["outcome"], "scipy": out,
-                        "flight_ours_h": row["flight_time_s"] / 3600, "flight_scipy_h": flight / 3600,
-                        "scipy_s": el})
-    per = float(np.mean(ref_t))
-    ref_total = per * n
+        agree += out == mine["outcome"].iloc[k]
+        details.append(
+            {
+                "row": int(i),
+                "ours": mine["outcome"].iloc[k],
+                "scipy": out,
+                "flight_ours_h": mine["flight_time_s"].iloc[k] / 3600,
+                "flight_scipy_h": flight / 3600,
+                "scipy_s": el,
+            }
+        )
+    ratio = float(np.sum(ref_t)) / ours_sub
     res = {
         "case": f"{days:g}-day paper population on {body!r}, spin, t_max 7 d, rtol 1e-9",
         "particles": n,
         "ours_s": ours,
         "ours_warmup_s": warm,
         "numba_threads": numba.get_num_threads(),
+        "target_s": 60.0,
         "anchor": "scipy solve_ivp DOP853 + exact polyhedron (same rtol)",
-        "anchor_subsample": int(len(rows)),
-        "anchor_s_per_particle": per,
-        "anchor_extrapolated_s": ref_total,
-        "ratio": ref_total / ours,
+        "ratio_subsample": int(len(rows)),
+        "ratio_horizon_h": args.ref_hours,
+        "ours_subsample_s": ours_sub,
+        "anchor_subsample_s": float(np.sum(ref_t)),
+        "ratio": ratio,
+        "anchor_extrapolated_population_s": ratio * ours,
         "outcome_agreement": f"{agree}/{len(rows)}",
+        "flight_time_max_rel_diff": float(
+            max(
+                abs(d["flight_ours_h"] - d["flight_scipy_h"]) / max(d["flight_scipy_h"], 1e-9)
+                for d in details
+            )
+        ),
         "outcome_fractions": table["outcome"].value_counts(normalize=True).to_dict(),
         "observed_per_day": float(table["observed"].sum() / days),
         "details": details,
     }
+    per = float(np.mean(ref_t))
+    ref_total = ratio * ours
     print(f"{'case':>22}: {res['case']}")
-    print(f"{'ours':>22}: {ours:8.2f} s for {n} particles ({numba.get_num_threads()} threads; "
-          f"warm-up {warm:.1f} s)")
-    print(f"{'scipy DOP853 + poly':>22}: {per:8.2f} s/particle on {len(rows)} particles -> "
-          f"{ref_total:8.1f} s extrapolated to {n}")
-    print(f"{'ratio':>22}: {res['ratio']:8.1f} x   (target: ours < 60 s)")
+    print(
+        f"{'ours':>22}: {ours:8.2f} s for {n} particles ({numba.get_num_threads()} threads; "
+        f"warm-up {warm:.1f} s)"
+    )
+    print(
+        f"{'subsample':>22}: {len(rows)} particles, {args.ref_hours:g} h horizon: ours "
+        f"{ours_sub:.3f} s, scipy DOP853 + exact polyhedron {np.sum(ref_t):.1f} s "
+        f"({per:.2f} s/particle)"
+    )
+    print(
+        f"{'ratio':>22}: {res['ratio']:8.1f} x   (anchor population extrapolated: "
+        f"{ref_total:.0f} s; target: ours < 60 s)"
+    )
     print(f"{'outcome agreement':>22}: {res['outcome_agreement']}")
     out = REPO / "results" / "bench"
     out.mkdir(parents=True, exist_ok=True)

@@ -140,6 +140,7 @@ def bench_fast(body, n_pts, n_err, rng):
         "exact_below_m": fast.options["exact_below"],
         "from_cache": fast.from_cache,
         "precompute_s": fast.precompute_seconds,
+        "precompute_cpu_s": fast.precompute_cpu_seconds,
         "load_or_build_s": build,
         "cache_path": str(fast.cache_path),
     }
@@ -189,6 +190,7 @@ def main(argv=None):
     n_poly = 300 if args.quick else 2000
     res = {"shape": shape_name, "machine": platform.platform(), "cpus": os.cpu_count()}
     res["polyhedron"] = bench_polyhedron(body, n_poly, rng)
+    print("polyhedron done:", json.dumps(res["polyhedron"]), flush=True)
     res["fast"] = bench_fast(
         body, 100_000 if args.quick else 1_000_000, 200 if args.quick else 1000, rng
     )
@@ -217,7 +219,7 @@ def main(argv=None):
     f = res["fast"]
     print(f"\nFast model (h = {f['spacing_m']:.2f} m, exact below {f['exact_below_m']:.2f} m)")
     print(
-        f"  precompute {f['precompute_s']:.1f} s"
+        f"  precompute {f['precompute_s']:.1f} s wall, {f['precompute_cpu_s']:.1f} s CPU"
         f" ({'cache hit' if f['from_cache'] else 'built now'}),"
         f" load/build {f['load_or_build_s']:.1f} s"
     )

@@ -57,14 +57,16 @@ def paper_like_model(path):
 
 
 def nets_numba_time(model, xs, repeats):
-    """Per-sample numba loops over every network (the on-board style evaluation)."""
-    sizes = [np.array(n.sizes, dtype=np.int64) for n in model.nets]
+    """Per-sample numba loop over every network (the on-board style evaluation)."""
+    params = np.concatenate([nt.params for nt in model.nets])
+    sizes = np.concatenate([np.array(nt.sizes, dtype=np.int64) for nt in model.nets])
+    n_layers = np.array([len(nt.sizes) - 1 for nt in model.nets], dtype=np.int64)
+    return best(lambda: mlp.forward_multi_batch(params, sizes, n_layers, xs), repeats)
 
-    def run():
-        for n, s in zip(model.nets, sizes, strict=True):
-            mlp.forward_batch(n.params, s, xs)
 
-    return best(run, repeats)
+def describe(model):
+    hidden = "-".join(str(h) for h in model.nets[0].sizes[1:-1])
+    return f"{len(model.nets)}x{hidden} {model.features} ({model.n_weights} w)"
 
 
 def main():
@@ -87,15 +89,25 @@ def main():
     rows["Lambert solve_batch + arc_min_radius (v1, v2, r_min)"] = best(
         lambda: arc_min_radius(MU, r1, solve_batch(MU, r1, r2, tof)[0], tof, r2=r2), rep
     )
-    for label, model in (("paper 7x16-8 raw", paper), ("best 5x16-8 plane", best_model)):
-        rows[f"{label}: numpy batch predict (features + nets)"] = best(
-            lambda m=model: m.predict(r1, r2, tof), rep
-        )
-        from ejecta.guidance.features import get_features
+    from ejecta.guidance.features import get_features
 
+    for label, model in (
+        ("paper " + describe(paper), paper),
+        ("best " + describe(best_model), best_model),
+    ):
+        rows[f"{label}: numpy batch predict"] = best(lambda m=model: m.predict(r1, r2, tof), rep)
         enc = get_features(model.features).encode(MU, r1, r2, tof)
         xs = np.ascontiguousarray((enc.x - model.x_center) / model.x_scale)
-        rows[f"{label}: numba per-sample nets only"] = nets_numba_time(model, xs, rep)
+        rows[f"{label}: numba nets only"] = nets_numba_time(model, xs, rep)
+    if best_model.features == "izzo":
+        nt = best_model.nets[0]
+        sz = np.array(nt.sizes, dtype=np.int64)
+        scal = np.array(
+            [*best_model.x_center, *best_model.x_scale, best_model.y_mean[0], best_model.y_std[0]]
+        )
+        rows["best: numba per-sample features + net + v1, v2 reconstruction"] = best(
+            lambda: mlp.izzo_surrogate_batch(MU, r1, r2, tof, nt.params, sz, scal), rep
+        )
 
     # Accuracy on these inputs.
     acc = {}
@@ -138,10 +150,8 @@ def main():
     print(f"  Lambert mean Householder iterations {ops['lambert_householder_iterations_mean']:.2f}")
     for k, v in acc.items():
         print(f"accuracy {k}: {v}")
-    cheaper = min(
-        rows["paper 7x16-8 raw: numba per-sample nets only"],
-        rows["paper 7x16-8 raw: numpy batch predict (features + nets)"],
-    )
+    paper_keys = [k for k in rows if k.startswith("paper ")]
+    cheaper = min(rows[k] for k in paper_keys)
     verdict = "cheaper" if cheaper < ref else "NOT cheaper"
     print(
         f"verdict: the paper's networks are {verdict} than solve_batch here ({cheaper / ref:.2f}x)"

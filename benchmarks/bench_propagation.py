@@ -78,6 +78,63 @@ def surface_gap(body, p_b):
     return float(np.linalg.norm(p_b) - rho)
 
 
+def heyoka_section(body, r0, v0, t_max, rtol, repeats):
+    """C: point-mass field (expressible in heyoka): ejecta vs SciPy (kernel) vs heyoka Taylor."""
+    try:
+        import heyoka as hy
+    except ImportError:
+        print("C) heyoka not installed: skipped")
+        return None
+    n = r0.shape[0]
+    model = body.gravity_model("point_mass")
+    res, t_ours = run_ours(body, r0, v0, t_max, model, rtol, 1, repeats)
+    mu = float(body.mu)
+    x, y, z, vx, vy, vz = hy.make_vars("x", "y", "z", "vx", "vy", "vz")
+    k = -mu * (x**2 + y**2 + z**2) ** -1.5
+    t = time.perf_counter()
+    ta = hy.taylor_adaptive(
+        [(x, vx), (y, vy), (z, vz), (vx, k * x), (vy, k * y), (vz, k * z)], [0.0] * 6, tol=rtol
+    )
+    t_build = time.perf_counter() - t
+    end_hy = np.empty((n, 3))
+    t = time.perf_counter()
+    for i in range(n):
+        ta.time = 0.0
+        ta.state[:] = np.concatenate([r0[i], v0[i]])
+        ta.propagate_until(float(res.t_end[i]))
+        end_hy[i] = ta.state[:3]
+    t_hy = time.perf_counter() - t
+
+    def f(t_, s):
+        d2 = s[0] ** 2 + s[1] ** 2 + s[2] ** 2
+        kk = -mu / (d2 * np.sqrt(d2))
+        return np.array([s[3], s[4], s[5], kk * s[0], kk * s[1], kk * s[2]])
+
+    end_sp, t_sp, _ = scipy_run(f, r0, v0, res.t_end, rtol, np.asarray(res.info["atol"]))
+    print(f"C) {n} particles, point-mass field (heyoka build {t_build:.2f} s, not counted)")
+    for label, tt in (
+        ("  scipy solve_ivp DOP853 (numpy rhs)", t_sp),
+        ("  heyoka taylor_adaptive (no events)", t_hy),
+        ("  ejecta propagate_batch, 1 thread (events)", t_ours),
+    ):
+        print(f"{label:44s}{tt:10.3f}{1e3 * tt / n:19.3f}{t_sp / tt:9.1f}")
+    d_hy = np.linalg.norm(end_hy - res.r_end_N, axis=1)
+    d_sp = np.linalg.norm(end_sp - res.r_end_N, axis=1)
+    print(
+        f"  final positions vs ejecta: heyoka max {d_hy.max():.2e} m, scipy max {d_sp.max():.2e} m"
+    )
+    return {
+        "n": n,
+        "scipy_s": t_sp,
+        "heyoka_s": t_hy,
+        "ejecta_1thread_s": t_ours,
+        "ratio_ejecta": t_sp / t_ours,
+        "ratio_heyoka": t_sp / t_hy,
+        "heyoka_diff_max_m": float(d_hy.max()),
+        "scipy_diff_max_m": float(d_sp.max()),
+    }
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="40 particles, one repeat")
@@ -86,19 +143,26 @@ def main():
     ap.add_argument("--rtol", type=float, default=1e-10)
     ap.add_argument("--t-max", type=float, default=2 * 86400.0)
     ap.add_argument("--n-model-api", type=int, default=20, help="particles for anchor A")
+    ap.add_argument(
+        "--exact-below",
+        type=float,
+        default=None,
+        help="fast model option: exact polyhedron this close to the surface [m] (0: grid only)",
+    )
     ap.add_argument("--out", default="results/bench/propagation.json")
     args = ap.parse_args()
     n = 40 if args.quick else args.n
     repeats = 1 if args.quick else 3
 
     body = Body.default("bennu")
-    model = body.gravity_model(args.gravity)
+    opts = {} if args.exact_below is None else {"exact_below": args.exact_below}
+    model = body.gravity_model(args.gravity, **opts)
     r0, v0 = launches(body, n)
     # warm-up: JIT / cache load and the fast model's precomputation
-    propagate_batch(body, r0[:2], v0[:2], 10.0, gravity=args.gravity, rtol=args.rtol)
+    propagate_batch(body, r0[:2], v0[:2], 10.0, gravity=model, rtol=args.rtol)
 
-    res2, t2 = run_ours(body, r0, v0, args.t_max, args.gravity, args.rtol, None, repeats)
-    res1, t1 = run_ours(body, r0, v0, args.t_max, args.gravity, args.rtol, 1, repeats)
+    res2, t2 = run_ours(body, r0, v0, args.t_max, model, args.rtol, None, repeats)
+    res1, t1 = run_ours(body, r0, v0, args.t_max, model, args.rtol, 1, repeats)
     assert np.array_equal(res1.t_end, res2.t_end), "thread count changed the results"
     atol = np.asarray(res2.info["atol"])
 
@@ -106,8 +170,8 @@ def main():
     m = min(n, args.n_model_api)
     f_api = eom(body, model, frame="inertial", spin_accel=body.spin_accel)
     end_api, t_api, _ = scipy_run(f_api, r0[:m], v0[:m], res2.t_end[:m], args.rtol, atol)
-    _, t_sub2 = run_ours(body, r0[:m], v0[:m], args.t_max, args.gravity, args.rtol, None, repeats)
-    _, t_sub1 = run_ours(body, r0[:m], v0[:m], args.t_max, args.gravity, args.rtol, 1, repeats)
+    _, t_sub2 = run_ours(body, r0[:m], v0[:m], args.t_max, model, args.rtol, None, repeats)
+    _, t_sub1 = run_ours(body, r0[:m], v0[:m], args.t_max, model, args.rtol, 1, repeats)
 
     # Anchor B (stronger): SciPy calling the same numba kernel directly, no input checks.
     kern, data, w = model.kernel, model.kernel_data, body.spin_rate
@@ -136,7 +200,10 @@ def main():
     counts = {o.name: int(np.sum(res2.outcome == o)) for o in Outcome}
     multi = int(np.sum((res2.outcome == Outcome.TIMEOUT) & (res2.revolutions > 1.0)))
     nt = numba.get_num_threads()
-    print(f"particles {n}, gravity {args.gravity!r}, rtol {args.rtol:g}, t_max {args.t_max:g} s")
+    print(
+        f"particles {n}, gravity {args.gravity!r} {opts}, rtol {args.rtol:g}, "
+        f"t_max {args.t_max:g} s"
+    )
     print(f"outcomes {counts}; timeouts with > 1 revolution: {multi}")
     print(f"{'':44s}{'time [s]':>10s}{'per particle [ms]':>19s}{'ratio':>9s}")
 
@@ -166,6 +233,7 @@ def main():
         "machine": platform.platform(),
         "n_particles": n,
         "gravity": args.gravity,
+        "gravity_options": opts,
         "rtol": args.rtol,
         "t_max_s": args.t_max,
         "outcomes": counts,
@@ -190,6 +258,7 @@ def main():
         "final_position_diff_max_m": float(dr.max()),
         "impact_gap_median_m": float(np.median(np.abs(gap))) if gap.size else None,
     }
+    out["point_mass_heyoka"] = heyoka_section(body, r0, v0, args.t_max, args.rtol, repeats)
     path = Path(args.out)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(out, indent=2))

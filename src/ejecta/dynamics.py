@@ -25,6 +25,7 @@ import math
 import os
 import sys
 import threading
+import warnings
 import weakref
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -262,7 +263,7 @@ def integrator_for(kernel: Any) -> ModuleType:
 #: ones are tight over rough terrain near the surface, large ones reach further.
 _CLEARANCE_ANGLES = tuple(math.radians(a) for a in (3.0, 8.0, 20.0))
 _GRIDS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-_GRIDS_BY_ID: dict[int, tuple] = {}
+_GRIDS_BY_ID: dict[int, tuple[Any, tuple]] = {}
 
 
 def surface_grid(shape: Any, nlat: int | None = None) -> tuple:
@@ -284,7 +285,9 @@ def surface_grid(shape: Any, nlat: int | None = None) -> tuple:
     try:
         hit = _GRIDS.get(shape)
     except TypeError:
-        hit = _GRIDS_BY_ID.get(id(shape))
+        # unhashable shape: key by identity, holding the shape so that its id cannot be reused
+        entry = _GRIDS_BY_ID.get(id(shape))
+        hit = entry[1] if entry is not None and entry[0] is shape else None
     if hit is not None and (nlat is None or hit[2] == nlat):
         return hit
     verts = np.ascontiguousarray(shape.vertices, dtype=np.float64)
@@ -303,7 +306,7 @@ def surface_grid(shape: Any, nlat: int | None = None) -> tuple:
     try:
         _GRIDS[shape] = sg
     except TypeError:
-        _GRIDS_BY_ID[id(shape)] = sg
+        _GRIDS_BY_ID[id(shape)] = (shape, sg)
     return sg
 
 
@@ -578,7 +581,8 @@ def propagate_batch(
     nthreads = numba.get_num_threads() if threads is None else int(threads)
     if nthreads < 1:
         raise ValueError(f"threads must be >= 1, got {threads}")
-    nthreads = min(nthreads, n)
+    # A thread pool costs more than it saves on a handful of particles.
+    nthreads = min(nthreads, max(1, n // 4))
     if nthreads == 1:
         integ.propagate_batch_kernel(np.arange(n, dtype=np.int64), *args)
     else:
@@ -595,6 +599,15 @@ def propagate_batch(
         raise ValueError(
             f"r0_N of particles {bad[:5].tolist()} lies inside the body by more than "
             f"surface_tol={surface_tol} m"
+        )
+    sick = np.flatnonzero(status != Status.OK)
+    if sick.size:
+        warnings.warn(
+            f"{sick.size} particle(s) stopped early ({Status(int(status[sick[0]])).name} at "
+            f"index {int(sick[0])}); their outcome is TIMEOUT at the time reached: see "
+            "result.status, raise max_steps or loosen rtol",
+            RuntimeWarning,
+            stacklevel=2,
         )
     lat = np.zeros(n)
     lon = np.zeros(n)

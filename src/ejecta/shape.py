@@ -355,7 +355,11 @@ class Shape:
     ) -> None:
         v = np.array(vertices, dtype=np.float64)
         f = np.array(faces)
-        if not (isinstance(density, int | float) and math.isfinite(density) and density > 0):
+        try:
+            rho = float(density)
+        except (TypeError, ValueError):
+            rho = float("nan")
+        if not (math.isfinite(rho) and rho > 0):
             raise ValueError(f"density must be a positive finite number [kg/m^3], got {density!r}")
         check_mesh(v, f, name=name)
         f = f.astype(np.int64)
@@ -374,7 +378,7 @@ class Shape:
         f.setflags(write=False)
         self.vertices: np.ndarray = v
         self.faces: np.ndarray = f
-        self.density = float(density)
+        self.density = rho
         self.name = name
         self._volume = vol
 

@@ -242,3 +242,29 @@ def test_bad_inputs_raise(sphere_body, kwargs, match):
     args.update(kwargs)
     with pytest.raises((ValueError, TypeError), match=match):
         propagate_batch(sphere_body, **args)
+
+
+def test_propagate_with_events_raises_on_impact(sphere_body):
+    """propagate() ignores the surface by default; with events=True an impact is an error."""
+    times = np.linspace(0.0, 4000.0, 41)
+    r0, v0 = [400.0, 0, 0], [0, 0.03, 0]  # periapsis ~40 m: deep below the surface
+    states = propagate(sphere_body, r0, v0, times, gravity="point_mass")
+    assert states.shape == (41, 6)
+    assert np.linalg.norm(states[:, :3], axis=1).min() < 200.0  # flew through the surface
+    h = np.cross(states[:, :3], states[:, 3:])
+    np.testing.assert_allclose(h, np.cross(r0, v0)[None].repeat(41, 0), atol=1e-8)
+    with pytest.raises(ValueError, match="IMPACT"):
+        propagate(sphere_body, r0, v0, times, gravity="point_mass", events=True)
+    with pytest.raises(ValueError, match="shape"):
+        propagate(sphere_body, [400.0, 0], [0, 0, 0], times, gravity="point_mass")
+
+
+def test_step_budget_exhaustion_warns(sphere_body):
+    """A particle that runs out of steps is flagged (status and a warning), never silently."""
+    r0 = [[900.0, 0.0, 0.0]]
+    v0 = [[0.0, np.sqrt(sphere_body.mu / 900.0), 0.0]]
+    with pytest.warns(RuntimeWarning, match="MAX_STEPS"):
+        res = propagate_batch(sphere_body, r0, v0, 86400.0, gravity="point_mass", max_steps=3)
+    assert res.status[0] == Status.MAX_STEPS
+    assert res.n_steps[0] == 3
+    assert res.t_end[0] < 86400.0

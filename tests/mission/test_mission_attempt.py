@@ -31,16 +31,30 @@ def test_rows_are_accounted(rows):
         assert list(r) == list(COLUMNS)
         assert r["success"] == (r["failure_reason"] == "")
         assert r["failure_reason"] in ("", *FAILURE_REASONS)
-        parts = (r["dv_intercept_m_s"] + r["dv_midcourse_m_s"] + r["dv_terminal_m_s"]
-                 + r["dv_return_m_s"])
+        parts = (
+            r["dv_intercept_m_s"]
+            + r["dv_midcourse_m_s"]
+            + r["dv_terminal_m_s"]
+            + r["dv_return_m_s"]
+        )
         assert r["dv_total_m_s"] == pytest.approx(parts)
         assert r["particle_diameter_m"] > 0 and r["particle_mass_kg"] > 0
         if r["success"]:
             assert r["sample_mass_kg"] == r["particle_mass_kg"]
             assert r["dv_total_m_s"] <= SCEN.guidance.dv_budget_m_s + 1e-9
             assert r["dock_miss_m"] <= SCEN.return_.docking_tolerance_m
-            order = [r[k] for k in ("t_launch_s", "t_detect_s", "t_converged_s", "t_depart_s",
-                                    "t_arrive_s", "t_contact_s", "t_docked_s")]
+            order = [
+                r[k]
+                for k in (
+                    "t_launch_s",
+                    "t_detect_s",
+                    "t_converged_s",
+                    "t_depart_s",
+                    "t_arrive_s",
+                    "t_contact_s",
+                    "t_docked_s",
+                )
+            ]
             assert all(np.diff(order) >= 0)
         else:
             assert r["sample_mass_kg"] == 0.0

@@ -21,8 +21,9 @@ SEED = 7
 
 
 def _scen(**kw):
-    return load_scenario(**{"campaign.events": N_EVENTS, "campaign.seed": SEED,
-                            "campaign.batch_size": 2, **kw})
+    return load_scenario(
+        **{"campaign.events": N_EVENTS, "campaign.seed": SEED, "campaign.batch_size": 2, **kw}
+    )
 
 
 def _frame(path):
@@ -34,9 +35,24 @@ def _frame(path):
 def reference(tmp_path_factory):
     """The acceptance command itself, one worker."""
     out = tmp_path_factory.mktemp("ref")
-    res = CliRunner().invoke(app, ["mission", "run", "--events", str(N_EVENTS), "--seed",
-                                   str(SEED), "--workers", "1", "--batch-size", "2", "--out",
-                                   str(out), "--no-progress"])
+    res = CliRunner().invoke(
+        app,
+        [
+            "mission",
+            "run",
+            "--events",
+            str(N_EVENTS),
+            "--seed",
+            str(SEED),
+            "--workers",
+            "1",
+            "--batch-size",
+            "2",
+            "--out",
+            str(out),
+            "--no-progress",
+        ],
+    )
     assert res.exit_code == 0, res.output
     return out
 
@@ -64,8 +80,9 @@ def test_interrupted_campaign_resumes(reference, tmp_path):
     assert json.loads((tmp_path / "manifest.json").read_text())["status"] == "partial"
     with pytest.raises(ConfigError, match="resume"):
         run_campaign(_scen(), tmp_path, workers=1)  # not without --resume
-    res = CliRunner().invoke(app, ["mission", "run", "--resume", str(tmp_path), "--workers",
-                                   "1", "--no-progress"])
+    res = CliRunner().invoke(
+        app, ["mission", "run", "--resume", str(tmp_path), "--workers", "1", "--no-progress"]
+    )
     assert res.exit_code == 0, res.output
     df = _frame(tmp_path)
     assert df["attempt"].is_unique
@@ -100,14 +117,17 @@ def test_bad_scenario_fails_before_work(tmp_path):
     assert res.exit_code == 2
     assert "guidance.method" in res.output and "fleet.size" in res.output
     assert not out.exists()
-    res = CliRunner().invoke(app, ["mission", "run", str(tmp_path / "missing.toml"), "--out",
-                                   str(out)])
+    res = CliRunner().invoke(
+        app, ["mission", "run", str(tmp_path / "missing.toml"), "--out", str(out)]
+    )
     assert res.exit_code == 2 and "not found" in res.output
 
 
 def test_default_scenario_file_runs_small(tmp_path):
-    scen = load_scenario(REPO / "scenarios" / "mission_default.toml",
-                         **{"campaign.events": 2, "campaign.batch_size": 1})
+    scen = load_scenario(
+        REPO / "scenarios" / "mission_default.toml",
+        **{"campaign.events": 2, "campaign.batch_size": 1},
+    )
     res = run_campaign(scen, tmp_path, workers=1)
     assert res.n_attempts == 2
     assert len(pd.read_parquet(tmp_path / "attempts.parquet")) == 2

@@ -23,8 +23,13 @@ def prov(scen):
 
 def test_failure_reasons_are_the_issue_list():
     assert ph.FAILURE_REASONS == (
-        "not detected", "filter not converged", "no feasible intercept", "dv exceeded",
-        "particle landed first", "capture failed", "docking failed",
+        "not detected",
+        "filter not converged",
+        "no feasible intercept",
+        "dv exceeded",
+        "particle landed first",
+        "capture failed",
+        "docking failed",
     )
 
 
@@ -58,8 +63,9 @@ def test_visible_geometry():
     # behind the body as seen from the observer
     assert not ph.visible(obs, np.array([[0.0, -300.0, 0.0]]), 0.01, 245.0, 0.005)[0]
     # in the shadow cylinder (anti-Sun side, close to the axis)
-    assert not ph.visible(np.array([[-1500.0, 0, 0]]), np.array([[-300.0, 50.0, 0.0]]), 0.01,
-                          245.0, 0.005)[0]
+    assert not ph.visible(
+        np.array([[-1500.0, 0, 0]]), np.array([[-300.0, 50.0, 0.0]]), 0.01, 245.0, 0.005
+    )[0]
     # too faint: limiting range 1 km * 0.001 / 0.005 = 200 m
     assert not ph.visible(obs, np.array([[300.0, 600.0, 0.0]]), 0.001, 245.0, 0.005)[0]
 
@@ -164,12 +170,23 @@ def test_track_converges_with_more_time(prov, scen):
 
 
 def test_terminal_ideal_accounting(prov, scen):
-    cfg = scen.terminal.model_copy(update={"sigma_pos_m": 0.0, "sigma_vel_m_s": 0.0,
-                                           "align_sigma_deg": 0.0})
+    cfg = scen.terminal.model_copy(
+        update={"sigma_pos_m": 0.0, "sigma_vel_m_s": 0.0, "align_sigma_deg": 0.0}
+    )
     arrival = np.array([300.0, 0, 0, 0.0, 0.1, 0.0])
     particle = np.array([301.0, 0, 0, 0.0, 0.12, 0.01])
-    term = ph.terminal(prov, arrival, particle, 100.0, np.array([0, 0, 1.0]), 1.0, 0.02, cfg,
-                       1.0, np.random.default_rng(0))
+    term = ph.terminal(
+        prov,
+        arrival,
+        particle,
+        100.0,
+        np.array([0, 0, 1.0]),
+        1.0,
+        0.02,
+        cfg,
+        1.0,
+        np.random.default_rng(0),
+    )
     assert term.offset_m == 0.0
     assert term.t_contact == pytest.approx(220.0)
     # burns: relative velocity + 1 m / 120 s, then the stop burn 1 m / 120 s
@@ -185,12 +202,21 @@ def test_return_and_dock_from_near_the_mothership(prov, scen):
     ms = ph.mothership_state(prov.mu, scen.mothership, t0)
     craft = ms.copy()
     craft[:3] *= 0.8  # 300 m below the mothership
-    ret = ph.return_and_dock(prov, craft, t0, scen.mothership, scen.return_, scen.guidance, 5.0,
-                             np.random.default_rng(1))
+    ret = ph.return_and_dock(
+        prov, craft, t0, scen.mothership, scen.return_, scen.guidance, 5.0, np.random.default_rng(1)
+    )
     assert ret.status == "ok"
     assert 0 < ret.dv < 1.0
     assert ret.t_docked > t0 + scen.return_.tof_min_s
     assert ret.docked == (ret.miss_m <= scen.return_.docking_tolerance_m)
-    broke = ph.return_and_dock(prov, craft, t0, scen.mothership, scen.return_, scen.guidance,
-                               1e-6, np.random.default_rng(1))
+    broke = ph.return_and_dock(
+        prov,
+        craft,
+        t0,
+        scen.mothership,
+        scen.return_,
+        scen.guidance,
+        1e-6,
+        np.random.default_rng(1),
+    )
     assert broke.status == "dv"

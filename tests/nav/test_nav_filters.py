@@ -139,3 +139,15 @@ def test_bad_inputs_raise(truth):
         NavFilter("ekf12", truth.mu, 1e-4, use_bennu=True).run(
             truth.times, z, np.zeros(12), np.eye(12)
         )
+
+
+def test_track_end_reasons(truth):
+    r = track(truth.x_s, truth.x_p, truth.times, mu=truth.mu, seed=0, max_range_m=600.0)
+    rng_ = np.linalg.norm(truth.x_p[:, :3] - truth.x_s[:, :3], axis=1)
+    assert rng_[-1] > 600.0
+    assert r.end_reason == "left the view"
+    assert r.t_end == pytest.approx(truth.times[np.flatnonzero(rng_ <= 600.0)[-1]])
+    assert not np.any(r.filter.accepted[rng_ > 600.0])
+    landed = make_truth(NavScenario(launch_adds_spin=False))
+    r2 = track(landed.x_s, landed.x_p, landed.times, mu=landed.mu, seed=0, landed=landed.landed)
+    assert r2.end_reason == "landed" and r2.t_end < 10 * 3600

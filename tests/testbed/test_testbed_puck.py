@@ -18,8 +18,9 @@ REPO = Path(__file__).resolve().parents[2]
 
 @pytest.fixture(scope="module")
 def design():
-    return design_table("bennu", scale=500, time_scale=1500, size_m=2.4, resolution_m=0.02,
-                        machining_m=0.0)
+    return design_table(
+        "bennu", scale=500, time_scale=1500, size_m=2.4, resolution_m=0.02, machining_m=0.0
+    )
 
 
 def test_energy_conserved_on_frictionless_table(design):
@@ -59,8 +60,15 @@ def test_thrusters_track_reference_through_tilt(design):
 
 
 def test_rotating_frame_reports_coriolis():
-    d = design_table("bennu", scale=500, time_scale=1500, size_m=2.4, resolution_m=0.03,
-                     include_centrifugal=True, machining_m=0.0)
+    d = design_table(
+        "bennu",
+        scale=500,
+        time_scale=1500,
+        size_m=2.4,
+        resolution_m=0.03,
+        include_centrifugal=True,
+        machining_m=0.0,
+    )
     res = run_case(d, "orbit", n_out=60, duration_factor=0.25)
     assert res.metrics["coriolis_ratio_max"] > 0.1
     # The static table cannot give Coriolis, so the body-frame orbit is not reproduced.
@@ -79,13 +87,39 @@ def test_scenario_and_cli_end_to_end_small(tmp_path):
     assert scen.design.body == "bennu"
     runner = CliRunner()
     out = tmp_path / "table"
-    res = runner.invoke(app, ["table", "design", "--scenario", str(scen_path), "--size", "1.2",
-                              "--resolution", "0.04", "--out", str(out), "--json"])
+    res = runner.invoke(
+        app,
+        [
+            "table",
+            "design",
+            "--scenario",
+            str(scen_path),
+            "--size",
+            "1.2",
+            "--resolution",
+            "0.04",
+            "--out",
+            str(out),
+            "--json",
+        ],
+    )
     assert res.exit_code == 0, res.output
     assert json.loads(res.output)["grid"] == [31, 31]
     assert (out / "table.stl").is_file() and (out / "height.csv").is_file()
-    res = runner.invoke(app, ["table", "simulate", "--design", str(out), "--case", "hop",
-                              "--out", str(tmp_path / "sim"), "--json"])
+    res = runner.invoke(
+        app,
+        [
+            "table",
+            "simulate",
+            "--design",
+            str(out),
+            "--case",
+            "hop",
+            "--out",
+            str(tmp_path / "sim"),
+            "--json",
+        ],
+    )
     assert res.exit_code == 0, res.output
     assert json.loads(res.output)["hop"]["rel_err_max"] < 0.05
     assert (tmp_path / "sim" / "puck_hop.parquet").is_file()

@@ -46,8 +46,9 @@ def test_integrate_slope_recovers_smooth_surface():
 
 
 def test_point_mass_design_accuracy_and_small_slope_comparison():
-    d = design_table("bennu", scale=500, time_scale=4000, size_m=1.6, resolution_m=0.02,
-                     machining_m=0.0)
+    d = design_table(
+        "bennu", scale=500, time_scale=4000, size_m=1.6, resolution_m=0.02, machining_m=0.0
+    )
     m = d.metrics
     assert m["max_slope_deg"] > 5.0
     assert m["static_rel_err_p95"] < 5e-3
@@ -57,12 +58,14 @@ def test_point_mass_design_accuracy_and_small_slope_comparison():
 
 
 def test_machining_and_clip_reported():
-    d = design_table("bennu", scale=500, time_scale=1500, size_m=1.6, resolution_m=0.02,
-                     machining_m=2e-5)
+    d = design_table(
+        "bennu", scale=500, time_scale=1500, size_m=1.6, resolution_m=0.02, machining_m=2e-5
+    )
     assert d.metrics["static_rel_err_p95"] > d.metrics["static_rel_err_p95_before_machining"]
     assert np.allclose(d.h / 2e-5, np.round(d.h / 2e-5))
-    c = design_table("bennu", scale=500, time_scale=20000, size_m=1.6, resolution_m=0.02,
-                     max_slope_deg=10.0)
+    c = design_table(
+        "bennu", scale=500, time_scale=20000, size_m=1.6, resolution_m=0.02, max_slope_deg=10.0
+    )
     assert c.metrics["clipped_fraction"] > 0
     assert c.metrics["max_slope_deg"] <= 10.0 + 1e-9
 

@@ -14,7 +14,12 @@ from ejecta.thrusters.config import ThrustersScenario
 
 runner = CliRunner()
 REPO = Path(__file__).resolve().parents[2]
-SCENARIOS = sorted((REPO / "scenarios").glob("thrusters_*.toml"))
+# The table scenario (thrusters_table_*.toml, [table]) runs end to end in tests/testbed.
+SCENARIOS = sorted(
+    p
+    for p in (REPO / "scenarios").glob("thrusters_*.toml")
+    if not p.name.startswith("thrusters_table")
+)
 
 
 def test_check_json_pure_couple_not_fault_tolerant(tmp_path):
@@ -147,3 +152,14 @@ def test_layout_figures(tmp_path):
     fig = layout_figure(load_layout("ft9_best"))
     assert len(fig.axes) == 1
     assert len(layout_figure_plotly(load_layout("ft9_best")).data) == 3
+
+
+def test_check_text_layouts_and_plot(tmp_path):
+    res = runner.invoke(app, ["thrusters", "check", "minimal7", "--no-details"])
+    assert res.exit_code == 0, res.output
+    assert "fault_tolerant       False" in res.output and "N >= 9" in res.output
+    res = runner.invoke(app, ["thrusters", "layouts"])
+    assert "ft9_best" in res.output.split()
+    out = tmp_path / "lay.png"
+    res = runner.invoke(app, ["thrusters", "plot", "ft9_best", "--out", str(out)])
+    assert res.exit_code == 0 and out.is_file()

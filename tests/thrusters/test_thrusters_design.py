@@ -65,3 +65,16 @@ def test_bad_arguments():
         design_layout(6)
     with pytest.raises(ValueError, match="objective"):
         design_layout(9, objective="max")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "n,target,cap", [(9, 0.109, 110.0), (10, 0.292, 120.0), (12, 0.900, 150.0)]
+)
+def test_unseeded_search_beats_issue_targets(n, target, cap):
+    """The issue's targets: worst single-failure radius above 0.109 / 0.292 / 0.900 from unseeded
+    random starts within a ~2 minute wall-clock cap (2 cores)."""
+    res = design_layout(n, seed=11, restarts=20, slp_iter=600, time_s=cap)
+    assert res.feasible and res.first_feasible_s is not None
+    assert res.radius > target
+    assert check(res.layout, lp_details=False)["fault_tolerant"]

@@ -136,15 +136,18 @@ def simulate_cmd(
     layout = planar_ring_layout() if cfg.thrusters else None
     metrics = {}
     for c in cfg.cases:
-        res = run_case(
-            design,
-            c,
-            n_out=cfg.n_out,
-            thrusters=layout,
-            mu_friction=cfg.mu_friction,
-            viscous_per_s=cfg.viscous_per_s,
-            tilt_rad=tuple(cfg.tilt_rad),
-        )
+        try:
+            res = run_case(
+                design,
+                c,
+                n_out=cfg.n_out,
+                thrusters=layout,
+                mu_friction=cfg.mu_friction,
+                viscous_per_s=cfg.viscous_per_s,
+                tilt_rad=tuple(cfg.tilt_rad),
+            )
+        except ValueError as err:
+            raise typer.BadParameter(str(err)) from None
         metrics[c] = res.metrics
         if out is not None:
             from ejecta.plotting.testbed import puck_figure

@@ -112,6 +112,17 @@ def flops_per_sample(sizes: tuple[int, ...] | list[int]) -> tuple[int, int]:
     return int(fl), int(sum(sizes[1:-1]))
 
 
+@njit(cache=True, fastmath=True, inline="always")
+def _tanh(x: float) -> float:
+    """tanh via one exp: 1 - 2 / (exp(2x) + 1); absolute error ~1e-16, 2-3x cheaper than libm's
+    tanh in a scalar loop (the network's cost is mostly its activations)."""
+    if x > 20.0:
+        return 1.0
+    if x < -20.0:
+        return -1.0
+    return 1.0 - 2.0 / (math.exp(2.0 * x) + 1.0)
+
+
 @njit(cache=True, fastmath=True)
 def forward_into(params: np.ndarray, sizes: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
     """Numba forward pass for one sample: ``x`` (n_in,) -> ``out`` (n_out,); sizes as int64 array.
@@ -140,7 +151,7 @@ def forward_into(params: np.ndarray, sizes: np.ndarray, x: np.ndarray, out: np.n
         k += n_in * n_out + n_out
         if li < n_layers - 1:
             for j in range(n_out):
-                a[j] = math.tanh(z[j])
+                a[j] = _tanh(z[j])
         else:
             for j in range(n_out):
                 out[j] = z[j]
@@ -154,3 +165,146 @@ def forward_batch(params: np.ndarray, sizes: np.ndarray, x: np.ndarray) -> np.nd
     for r in range(n):
         forward_into(params, sizes, x[r], out[r])
     return out
+
+
+@njit(cache=True, fastmath=True)
+def _forward_scratch(
+    params: np.ndarray,
+    p0: int,
+    sizes: np.ndarray,
+    s0: int,
+    n_layers: int,
+    a: np.ndarray,
+    z: np.ndarray,
+    out: np.ndarray,
+    o0: int,
+) -> None:
+    """One network (parameters from ``params[p0:]``, sizes ``sizes[s0:s0+n_layers+1]``) on the
+    input already in ``a``; writes its outputs to ``out[o0:]``. ``a`` and ``z`` are scratch."""
+    k = p0
+    for li in range(n_layers):
+        n_in = sizes[s0 + li]
+        n_out = sizes[s0 + li + 1]
+        for j in range(n_out):
+            s = params[k + n_in * n_out + j]
+            row = k + j * n_in
+            for i in range(n_in):
+                s += params[row + i] * a[i]
+            z[j] = s
+        k += n_in * n_out + n_out
+        if li < n_layers - 1:
+            for j in range(n_out):
+                a[j] = _tanh(z[j])
+        else:
+            for j in range(n_out):
+                out[o0 + j] = z[j]
+
+
+@njit(cache=True, fastmath=True)
+def forward_multi_batch(
+    params: np.ndarray, sizes: np.ndarray, n_layers: np.ndarray, x: np.ndarray
+) -> np.ndarray:
+    """Several networks on the same inputs, sample by sample, no allocation per sample.
+
+    ``params``: all networks' parameters concatenated; ``sizes``: their size tuples concatenated;
+    ``n_layers[m]``: layer count of network m. Outputs are concatenated in network order.
+    """
+    n = x.shape[0]
+    n_nets = n_layers.shape[0]
+    width = 0
+    n_out_tot = 0
+    s0 = 0
+    for m in range(n_nets):
+        for i in range(n_layers[m] + 1):
+            width = max(width, sizes[s0 + i])
+        n_out_tot += sizes[s0 + n_layers[m]]
+        s0 += n_layers[m] + 1
+    a = np.empty(width)
+    z = np.empty(width)
+    out = np.empty((n, n_out_tot))
+    for r in range(n):
+        p0 = 0
+        s0 = 0
+        o0 = 0
+        for m in range(n_nets):
+            for i in range(sizes[s0]):
+                a[i] = x[r, i]
+            _forward_scratch(params, p0, sizes, s0, n_layers[m], a, z, out[r], o0)
+            for li in range(n_layers[m]):
+                p0 += sizes[s0 + li + 1] * (sizes[s0 + li] + 1)
+            o0 += sizes[s0 + n_layers[m]]
+            s0 += n_layers[m] + 1
+    return out
+
+
+@njit(cache=True, fastmath=True)
+def izzo_surrogate_batch(
+    mu: float,
+    r1: np.ndarray,
+    r2: np.ndarray,
+    tof: np.ndarray,
+    params: np.ndarray,
+    sizes: np.ndarray,
+    scal: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The ``izzo`` surrogate end to end, per sample: geometry, one network for log(1 + x),
+    Izzo's closed-form reconstruction of v1, v2 (Izzo 2015, Algorithm 1 lines 21-25).
+
+    ``scal = (x_center[0], x_center[1], x_scale[0], x_scale[1], y_mean, y_std)``. This is the
+    on-board form of :class:`ejecta.guidance.features.IzzoFeatures` + the network, for timing
+    against the exact solver; r_min is not computed here.
+    """
+    n = r1.shape[0]
+    v1 = np.empty((n, 3))
+    v2 = np.empty((n, 3))
+    width = 0
+    for i in range(sizes.shape[0]):
+        width = max(width, sizes[i])
+    a = np.empty(width)
+    z = np.empty(width)
+    o = np.empty(1)
+    nl = sizes.shape[0] - 1
+    for k in range(n):
+        x1, y1, z1 = r1[k, 0], r1[k, 1], r1[k, 2]
+        x2, y2, z2 = r2[k, 0], r2[k, 1], r2[k, 2]
+        r1n = math.sqrt(x1 * x1 + y1 * y1 + z1 * z1)
+        r2n = math.sqrt(x2 * x2 + y2 * y2 + z2 * z2)
+        c = math.sqrt((x2 - x1) ** 2 + (y2 - y1) ** 2 + (z2 - z1) ** 2)
+        s = 0.5 * (r1n + r2n + c)
+        a1x, a1y, a1z = x1 / r1n, y1 / r1n, z1 / r1n
+        a2x, a2y, a2z = x2 / r2n, y2 / r2n, z2 / r2n
+        hx = a1y * a2z - a1z * a2y
+        hy = a1z * a2x - a1x * a2z
+        hz = a1x * a2y - a1y * a2x
+        hn = math.sqrt(hx * hx + hy * hy + hz * hz)
+        hx /= hn
+        hy /= hn
+        hz /= hn
+        lam2 = max(0.0, 1.0 - c / s)
+        lam = math.sqrt(lam2)
+        sg = 1.0
+        if hz < 0.0:
+            lam = -lam
+            sg = -1.0
+        t = math.sqrt(2.0 * mu / (s * s * s)) * tof[k]
+        a[0] = (lam - scal[0]) / scal[2]
+        a[1] = (math.log(t) - scal[1]) / scal[3]
+        _forward_scratch(params, 0, sizes, 0, nl, a, z, o, 0)
+        x = math.expm1(scal[4] + scal[5] * o[0])
+        gamma = math.sqrt(mu * s / 2.0)
+        rho = (r1n - r2n) / c
+        sigma = math.sqrt(max(0.0, 1.0 - rho * rho))
+        yy = math.sqrt(1.0 - lam2 + lam2 * x * x)
+        ly = lam * yy
+        vr1 = gamma * ((ly - x) - rho * (ly + x)) / r1n
+        vr2 = -gamma * ((ly - x) + rho * (ly + x)) / r2n
+        vt = gamma * sigma * (yy + lam * x)
+        vt1 = sg * vt / r1n
+        vt2 = sg * vt / r2n
+        v1[k, 0] = vr1 * a1x + vt1 * (hy * a1z - hz * a1y)
+        v1[k, 1] = vr1 * a1y + vt1 * (hz * a1x - hx * a1z)
+        v1[k, 2] = vr1 * a1z + vt1 * (hx * a1y - hy * a1x)
+        v2[k, 0] = vr2 * a2x + vt2 * (hy * a2z - hz * a2y)
+        v2[k, 1] = vr2 * a2y + vt2 * (hz * a2x - hx * a2z)
+        v2[k, 2] = vr2 * a2z + vt2 * (hx * a2y - hy * a2x)
+    return v1, v2

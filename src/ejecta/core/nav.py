@@ -878,6 +878,13 @@ def run_filter(
                     status = STATUS_LOST_NAN if not np.isfinite(x[i]) else STATUS_LOST_PD
                     t_lost = k
                     break
+        if status == STATUS_OK and accepted[k] and n == 12:
+            # full positive-definiteness check after each update (Cholesky of a copy; the
+            # 18-state P is singular by construction: accelerations are functions of positions)
+            tmp[:, :] = P
+            if not cholesky_inplace(tmp, n):
+                status = STATUS_LOST_PD
+                t_lost = k
         X[k] = x
         Ph[k] = P
     return X, Ph, nis, nrows, accepted, status, t_lost, Kh

@@ -157,6 +157,8 @@ class FastGravity(GravityModel):
         }
         self.cache_path = cache_dir() / f"fast_gravity_{cache_key(shape, rho, self.options)}.npz"
         self.precompute_seconds = 0.0
+        #: CPU time of the build, all threads [s] (wall time is inflated on a shared machine).
+        self.precompute_cpu_seconds = float("nan")
         self.from_cache = False
         self.node_counts: dict[str, int] = {}
         rref = shape.radius_vol_eq
@@ -166,10 +168,14 @@ class FastGravity(GravityModel):
             csr = (z["cell_ptr"], z["cell_start"], z["cell_facets"])
             self.from_cache = True
             self.precompute_seconds = float(z["seconds"])
+            if "cpu_seconds" in z.files:
+                self.precompute_cpu_seconds = float(z["cpu_seconds"])
         else:
             t0 = time.perf_counter()
+            c0 = time.process_time()
             coef, lo, cc, ss, csr = self._precompute(progress)
             self.precompute_seconds = time.perf_counter() - t0
+            self.precompute_cpu_seconds = time.process_time() - c0
             if use_cache:
                 self.cache_path.parent.mkdir(parents=True, exist_ok=True)
                 tmp = self.cache_path.with_suffix(f".tmp{os.getpid()}.npz")
@@ -183,6 +189,7 @@ class FastGravity(GravityModel):
                     cell_start=csr[1],
                     cell_facets=csr[2],
                     seconds=self.precompute_seconds,
+                    cpu_seconds=self.precompute_cpu_seconds,
                 )
                 os.replace(tmp, self.cache_path)
         self.r_in = r_in * rb

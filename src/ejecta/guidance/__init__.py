@@ -2,8 +2,10 @@
 
 The paper replaces the on-board Lambert solution by seven small networks (16-8 nodes) trained
 with Levenberg-Marquardt. This package builds the data (the toolkit's Lambert solver as teacher),
-the networks (:mod:`ejecta.core.mlp`, analytic Jacobians), the training, the closed-loop intercept
-test (re-planning every 1250 s) and ships a trained default surrogate::
+the networks (:mod:`ejecta.core.mlp`, analytic Jacobians), the training (:mod:`.train`), feature
+sets (:mod:`.features`: the paper's raw inputs, a transfer-plane frame, Izzo's reduced variables),
+the closed-loop intercept test (:mod:`.closed_loop`, re-planning every 1250 s), a real-field
+shooting correction (:mod:`.shooting`) and ships a trained default surrogate::
 
     from ejecta.guidance import load_default_surrogate
     v1, v2, r_min = load_default_surrogate().predict(r1, r2, tof)   # (N,3), (N,3), (N,) SI
@@ -51,9 +53,12 @@ def default_surrogate_path() -> str:
 def load_default_surrogate() -> Surrogate:
     """The shipped surrogate for issue 6's benchmark domain (Bennu GM, zero-rev, prograde).
 
-    Transfer-plane features, five separate 16-8 networks trained by Levenberg-Marquardt (its
-    test metrics are in ``.meta["test_metrics"]``; regenerate with
-    ``ejecta guidance train scenarios/guidance_default.toml``). ``predict(r1, r2, tof)`` takes
-    (N,3), (N,3), (N,) SI arrays and returns ``(v1, v2, r_min)``.
+    One 16-8 network (193 weights) trained by Levenberg-Marquardt on Izzo's reduced problem,
+    (lambda, log T) -> log(1 + x), with exact reconstruction of v1, v2 and r_min
+    (:class:`ejecta.guidance.features.IzzoFeatures`): 0.0075 cm/s rms per velocity component on
+    the test set (the paper's seven networks: 0.9 cm/s claimed). Test metrics are in
+    ``.meta["test_metrics"]``; regenerate with ``ejecta guidance train
+    scenarios/guidance_default.toml``. ``predict(r1, r2, tof)`` takes (N,3), (N,3), (N,) SI
+    arrays and returns ``(v1, v2, r_min)``.
     """
     return Surrogate.load(default_surrogate_path())

@@ -48,9 +48,9 @@ def _history_table(hists: list[LMHistory], label: str) -> dict[str, list[Any]]:
 def run_train_scenario(cfg: TrainScenario, out: str | Path | None = None) -> dict[str, Any]:
     """Train the scenario's network, evaluate on its test set, optional width sweep; write results.
 
-    Writes ``model.npz``, ``history.parquet`` (error and mu per epoch and network: the paper's
-    Figure 8), ``sweep.parquet`` (if ``width_sweep``) and ``manifest.json`` (seed, config,
-    metrics) under ``out`` (default ``cfg.out``).
+    Writes ``model.npz``, ``history.parquet`` and ``lm_history.png`` (error and mu per epoch and
+    network: the paper's Figure 8), ``sweep.parquet`` (if ``width_sweep``) and ``manifest.json``
+    (seed, config, metrics) under ``out`` (default ``cfg.out``).
     """
     out = Path(out or cfg.out)
     t0 = time.perf_counter()
@@ -92,6 +92,10 @@ def run_train_scenario(cfg: TrainScenario, out: str | Path | None = None) -> dic
         for k, v in _history_table(h, f"w{w}").items():
             hist_cols[k].extend(v)
     write_table(hist_cols, out / "history.parquet")
+    from ejecta.plotting.guidance import lm_history_figure
+
+    fig = lm_history_figure(hists, names=list(model.meta["output_names"]))
+    fig.savefig(out / "lm_history.png", dpi=110)
     if cfg.width_sweep:
         write_table(sweep_rows, out / "sweep.parquet")
     summary = {

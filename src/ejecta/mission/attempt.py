@@ -20,15 +20,48 @@ from ejecta.seeding import case_rng
 
 #: Columns every attempt row has (and their order in the Parquet table).
 COLUMNS: tuple[str, ...] = (
-    "attempt", "success", "failure_reason", "failure_detail", "preset",
-    "particle_diameter_m", "particle_mass_kg", "particle_speed_m_s", "particle_spin_rad_s",
-    "particle_fate", "flight_time_s", "t_launch_s", "t_detect_s", "detect_range_m", "daughter",
-    "t_converged_s", "t_depart_s", "t_arrive_s", "t_contact_s", "t_docked_s",
-    "dv_intercept_m_s", "dv_midcourse_m_s", "dv_terminal_m_s", "dv_return_m_s", "dv_total_m_s",
-    "propellant_kg", "impulse_n_s", "failed_thruster", "n_replans", "contact_offset_m",
-    "contact_closing_speed_m_s", "align_err_deg", "dock_miss_m", "sample_mass_kg",
-    "wall_particle_s", "wall_detect_s", "wall_schedule_s", "wall_track_s", "wall_intercept_s",
-    "wall_terminal_s", "wall_return_s", "wall_total_s",
+    "attempt",
+    "success",
+    "failure_reason",
+    "failure_detail",
+    "preset",
+    "particle_diameter_m",
+    "particle_mass_kg",
+    "particle_speed_m_s",
+    "particle_spin_rad_s",
+    "particle_fate",
+    "flight_time_s",
+    "t_launch_s",
+    "t_detect_s",
+    "detect_range_m",
+    "daughter",
+    "t_converged_s",
+    "t_depart_s",
+    "t_arrive_s",
+    "t_contact_s",
+    "t_docked_s",
+    "dv_intercept_m_s",
+    "dv_midcourse_m_s",
+    "dv_terminal_m_s",
+    "dv_return_m_s",
+    "dv_total_m_s",
+    "propellant_kg",
+    "impulse_n_s",
+    "failed_thruster",
+    "n_replans",
+    "contact_offset_m",
+    "contact_closing_speed_m_s",
+    "align_err_deg",
+    "dock_miss_m",
+    "sample_mass_kg",
+    "n_lambert_surrogate", "n_lambert_exact", "wall_particle_s",
+    "wall_detect_s",
+    "wall_schedule_s",
+    "wall_track_s",
+    "wall_intercept_s",
+    "wall_terminal_s",
+    "wall_return_s",
+    "wall_total_s",
 )
 _FATES = {0: "in flight", 1: "impact", 2: "escape"}
 
@@ -48,16 +81,30 @@ class AttemptDetail:
 def _empty_row(index: int, preset: str) -> dict[str, Any]:
     row: dict[str, Any] = {c: np.nan for c in COLUMNS}
     row.update(
-        attempt=index, success=False, failure_reason="", failure_detail="", preset=preset,
-        particle_fate="", daughter=-1, failed_thruster=-1, n_replans=0,
-        dv_intercept_m_s=0.0, dv_midcourse_m_s=0.0, dv_terminal_m_s=0.0, dv_return_m_s=0.0,
-        dv_total_m_s=0.0, propellant_kg=0.0, impulse_n_s=0.0, sample_mass_kg=0.0,
+        attempt=index,
+        success=False,
+        failure_reason="",
+        failure_detail="",
+        preset=preset,
+        particle_fate="",
+        daughter=-1,
+        failed_thruster=-1,
+        n_replans=0,
+        dv_intercept_m_s=0.0,
+        dv_midcourse_m_s=0.0,
+        dv_terminal_m_s=0.0,
+        dv_return_m_s=0.0,
+        dv_total_m_s=0.0,
+        propellant_kg=0.0,
+        impulse_n_s=0.0,
+        sample_mass_kg=0.0,
     )
     return row
 
 
-def _sample_orbit(d: ph.Daughter, prov: Providers, scen: MissionScenario, t0: float,
-                  t1: float, dt: float) -> Trajectory:
+def _sample_orbit(
+    d: ph.Daughter, prov: Providers, scen: MissionScenario, t0: float, t1: float, dt: float
+) -> Trajectory:
     times = np.arange(t0, t1 + dt, dt)
     return Trajectory(times, d.state(prov.mu, scen.mothership, times), 0)
 
@@ -102,6 +149,7 @@ def run_attempt(
     wall0 = time.perf_counter()
     walls: dict[str, float] = {}
     busy: list[ph.Daughter] = []
+    count0 = (prov.counters["surrogate"], prov.counters["exact"])
     ev: dict = {}
 
     def tick(name: str, t_start: float) -> float:
@@ -114,12 +162,16 @@ def run_attempt(
         row["failure_detail"] = detail_text or reason
         row["success"] = reason == ""
         row["dv_total_m_s"] = (
-            row["dv_intercept_m_s"] + row["dv_midcourse_m_s"] + row["dv_terminal_m_s"]
+            row["dv_intercept_m_s"]
+            + row["dv_midcourse_m_s"]
+            + row["dv_terminal_m_s"]
             + row["dv_return_m_s"]
         )
         for k in ("particle", "detect", "schedule", "track", "intercept", "terminal", "return"):
             row[f"wall_{k}_s"] = walls.get(k, 0.0)
         row["wall_total_s"] = time.perf_counter() - wall0
+        row["n_lambert_surrogate"] = prov.counters["surrogate"] - count0[0]
+        row["n_lambert_exact"] = prov.counters["exact"] - count0[1]
         if busy and busy[0].free_at == np.inf:
             # a sortie that ended without docking: assume it limps home at the slowest return
             t_last = np.nanmax([row["t_arrive_s"], row["t_depart_s"], row["t_contact_s"]])
@@ -136,12 +188,15 @@ def run_attempt(
     t_w = time.perf_counter()
     ev.update(event if event is not None else prov.draw_event(rng))
     row.update(
-        particle_diameter_m=ev["diameter_m"], particle_mass_kg=ev["mass_kg"],
-        particle_speed_m_s=ev["speed_m_s"], particle_spin_rad_s=ev["spin_rad_s"],
+        particle_diameter_m=ev["diameter_m"],
+        particle_mass_kg=ev["mass_kg"],
+        particle_speed_m_s=ev["speed_m_s"],
+        particle_spin_rad_s=ev["spin_rad_s"],
         t_launch_s=ev["t_launch_s"],
     )
-    truth = prov.propagate(ev["r0_N"], ev["v0_N"], ev["t_launch_s"],
-                           scen.environment.max_flight_s, 30.0)
+    truth = prov.propagate(
+        ev["r0_N"], ev["v0_N"], ev["t_launch_s"], scen.environment.max_flight_s, 30.0
+    )
     row["particle_fate"] = _FATES.get(truth.outcome, str(truth.outcome))
     row["flight_time_s"] = truth.t_end - ev["t_launch_s"]
     det_out.particle = truth
@@ -172,8 +227,9 @@ def run_attempt(
     dau = fleet[asg.daughter]
 
     # --- 3. track -------------------------------------------------------------------------
-    observer = _sample_orbit(dau, prov, scen, det.t_detect,
-                             det.t_detect + scen.tracking.max_time_s + 60.0, 60.0)
+    observer = _sample_orbit(
+        dau, prov, scen, det.t_detect, det.t_detect + scen.tracking.max_time_s + 60.0, 60.0
+    )
     det_out.observer = observer
     trk = ph.track(prov, truth, observer, det.t_detect, scen.tracking, rng)
     t_w = tick("track", t_w)
@@ -217,13 +273,27 @@ def run_attempt(
     # --- 5. terminal + capture ------------------------------------------------------------
     p_arr = truth.state_at(icp.t_arrive)
     axis = rng.standard_normal(3)
-    term = ph.terminal(prov, icp.arrival, p_arr, icp.t_arrive, axis, ev["spin_rad_s"],
-                       ev["diameter_m"], scen.terminal, scen.fleet.dry_mass_kg, rng)
+    term = ph.terminal(
+        prov,
+        icp.arrival,
+        p_arr,
+        icp.t_arrive,
+        axis,
+        ev["spin_rad_s"],
+        ev["diameter_m"],
+        scen.terminal,
+        scen.fleet.dry_mass_kg,
+        rng,
+    )
     t_w = tick("terminal", t_w)
     row.update(
-        dv_terminal_m_s=term.dv, propellant_kg=term.propellant_kg, impulse_n_s=term.impulse_n_s,
-        failed_thruster=term.failed_thruster, contact_offset_m=term.offset_m,
-        contact_closing_speed_m_s=term.rel_speed_m_s, align_err_deg=np.degrees(term.align_err_rad),
+        dv_terminal_m_s=term.dv,
+        propellant_kg=term.propellant_kg,
+        impulse_n_s=term.impulse_n_s,
+        failed_thruster=term.failed_thruster,
+        contact_offset_m=term.offset_m,
+        contact_closing_speed_m_s=term.rel_speed_m_s,
+        align_err_deg=np.degrees(term.align_err_rad),
         t_contact_s=term.t_contact,
     )
     dv_so_far = icp.dv_depart + icp.dv_midcourse + term.dv
@@ -238,8 +308,16 @@ def run_attempt(
 
     # --- 6. return and dock ---------------------------------------------------------------
     craft_c = truth.state_at(term.t_contact)
-    ret = ph.return_and_dock(prov, craft_c, term.t_contact + 60.0, scen.mothership,
-                             scen.return_, guid, guid.dv_budget_m_s - dv_so_far, rng)
+    ret = ph.return_and_dock(
+        prov,
+        craft_c,
+        term.t_contact + 60.0,
+        scen.mothership,
+        scen.return_,
+        guid,
+        guid.dv_budget_m_s - dv_so_far,
+        rng,
+    )
     det_out.inbound = ret.path
     t_w = tick("return", t_w)
     row["dv_return_m_s"] = ret.dv

@@ -31,7 +31,8 @@ from ejecta.mission.providers import get_providers
 from ejecta.results import MANIFEST_NAME, read_manifest, write_manifest, write_table
 
 ATTEMPTS_NAME = "attempts.parquet"
-_INT_COLS = {"attempt", "daughter", "failed_thruster", "n_replans"}
+_INT_COLS = {"attempt", "daughter", "failed_thruster", "n_replans", "n_lambert_surrogate",
+             "n_lambert_exact"}
 _STR_COLS = {"failure_reason", "failure_detail", "preset", "particle_fate"}
 
 
@@ -50,7 +51,7 @@ SCHEMA = pa.schema([(c, _dtype(c)) for c in COLUMNS])
 
 
 def rows_to_table(rows: list[dict[str, Any]], extra: dict[str, Any] | None = None) -> pa.Table:
-    """Attempt rows -> Arrow table with the fixed :data:`SCHEMA` (plus constant ``extra`` columns)."""
+    """Attempt rows -> Arrow table with the fixed :data:`SCHEMA` (plus constant ``extra``)."""
     cols = {c: [r[c] for r in rows] for c in COLUMNS}
     arrays = [pa.array(cols[c], type=SCHEMA.field(c).type, from_pandas=True) for c in COLUMNS]
     names = list(COLUMNS)
@@ -132,12 +133,22 @@ class _Progress:
         self.ok = successes
         if not enabled:
             return
-        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
-        from rich.progress import TimeElapsedColumn, TimeRemainingColumn
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            TextColumn,
+            TimeElapsedColumn,
+            TimeRemainingColumn,
+        )
 
         self.bar = Progress(
-            TextColumn("[bold]attempts"), BarColumn(), MofNCompleteColumn(),
-            TextColumn("{task.fields[rate]}"), TimeElapsedColumn(), TimeRemainingColumn(),
+            TextColumn("[bold]attempts"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("{task.fields[rate]}"),
+            TimeElapsedColumn(),
+            TimeRemainingColumn(),
         )
         self.task = self.bar.add_task("attempts", total=total, completed=done, rate=self._rate())
         self.bar.start()
@@ -218,7 +229,9 @@ def run_campaign(
     elif scenario is None:
         raise ConfigError("a scenario is required unless resuming")
     elif (out_dir / ATTEMPTS_NAME).exists() and done_batches(out_dir):
-        raise ConfigError(f"{out_dir} already holds a campaign; use --resume {out_dir} or a new --out")
+        raise ConfigError(
+            f"{out_dir} already holds a campaign; use --resume {out_dir} or a new --out"
+        )
     sources = preflight(scenario)
     camp = scenario.campaign
     n_batches = -(-camp.events // camp.batch_size)
@@ -234,8 +247,13 @@ def run_campaign(
         "scheduler": scheduler,
         "status": "running",
     }
-    write_manifest(out_dir, seed=camp.seed, config=scenario.model_dump(mode="json", by_alias=True),
-                   command=command, extra=manifest_extra)
+    write_manifest(
+        out_dir,
+        seed=camp.seed,
+        config=scenario.model_dump(mode="json", by_alias=True),
+        command=command,
+        extra=manifest_extra,
+    )
     n0, ok0 = _count(out_dir)
     bar = _Progress(progress, camp.events, n0, ok0)
     scen_json = json.dumps(scenario.model_dump(mode="json", by_alias=True))
@@ -245,9 +263,16 @@ def run_campaign(
         if todo:
             with dask_client(workers, scheduler) as client:
                 futures = [
-                    client.submit(run_batch, scen_json, b, camp.batch_size, camp.events,
-                                  key=f"mission-batch-{camp.seed}-{b}-{time.time_ns()}",
-                                  pure=False, retries=2)
+                    client.submit(
+                        run_batch,
+                        scen_json,
+                        b,
+                        camp.batch_size,
+                        camp.events,
+                        key=f"mission-batch-{camp.seed}-{b}-{time.time_ns()}",
+                        pure=False,
+                        retries=2,
+                    )
                     for b in todo
                 ]
                 index = {f.key: b for f, b in zip(futures, todo, strict=True)}
@@ -274,6 +299,11 @@ def run_campaign(
         n_success=ok,
         wall_s_last_run=time.perf_counter() - t0,
     )
-    write_manifest(out_dir, seed=camp.seed, config=scenario.model_dump(mode="json", by_alias=True),
-                   command=command, extra=manifest_extra)
+    write_manifest(
+        out_dir,
+        seed=camp.seed,
+        config=scenario.model_dump(mode="json", by_alias=True),
+        command=command,
+        extra=manifest_extra,
+    )
     return CampaignResult(out_dir, n, ok, written, len(done), time.perf_counter() - t0)

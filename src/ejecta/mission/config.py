@@ -1,6 +1,6 @@
 """Scenario model of a capture campaign (``scenarios/mission_*.toml``).
 
-Every table of the file maps to one phase of the attempt timeline (see :mod:`ejecta.mission.phases`);
+Every table of the file maps to one phase of the attempt timeline (:mod:`ejecta.mission.phases`);
 unknown keys and out-of-range values are errors that name the key, raised before any work starts.
 """
 
@@ -21,7 +21,9 @@ class CampaignConfig(StrictModel):
     body: str = "bennu"
     events: int = Field(36, ge=1, le=10_000_000, description="number of attempts")
     seed: int = Field(2026, ge=0)
-    batch_size: int = Field(4, ge=1, le=10_000, description="attempts per task and per Parquet file")
+    batch_size: int = Field(
+        4, ge=1, le=10_000, description="attempts per task and per Parquet file"
+    )
     gravity: str = Field("fast", description="gravity model used for truth propagation")
 
 
@@ -29,7 +31,9 @@ class EnvironmentConfig(StrictModel):
     """Which ejection model draws the events."""
 
     preset: Literal["paper", "literature"] = "paper"
-    max_flight_s: float = Field(6 * 3600.0, gt=0, le=30 * 86400.0, description="propagation cap [s]")
+    max_flight_s: float = Field(
+        6 * 3600.0, gt=0, le=30 * 86400.0, description="propagation cap [s]"
+    )
 
 
 class MothershipConfig(StrictModel):
@@ -85,7 +89,9 @@ class GuidanceConfig(StrictModel):
     @model_validator(mode="after")
     def _tof_order(self) -> GuidanceConfig:
         if self.tof_max_s <= self.tof_min_s:
-            raise ValueError(f"tof_max_s ({self.tof_max_s}) must exceed tof_min_s ({self.tof_min_s})")
+            raise ValueError(
+                f"tof_max_s ({self.tof_max_s}) must exceed tof_min_s ({self.tof_min_s})"
+            )
         return self
 
 
@@ -121,7 +127,9 @@ class ReturnConfig(StrictModel):
     @model_validator(mode="after")
     def _tof_order(self) -> ReturnConfig:
         if self.tof_max_s <= self.tof_min_s:
-            raise ValueError(f"tof_max_s ({self.tof_max_s}) must exceed tof_min_s ({self.tof_min_s})")
+            raise ValueError(
+                f"tof_max_s ({self.tof_max_s}) must exceed tof_min_s ({self.tof_min_s})"
+            )
         return self
 
 

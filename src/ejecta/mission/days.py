@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import time
 from pathlib import Path
+
 import numpy as np
 import pandas as pd
 import pyarrow as pa
@@ -59,7 +60,9 @@ def launches_for(scenario: MissionScenario, replicate: int) -> list[dict]:
     prov = get_providers(scenario)
     seed = int(case_seed(scenario.campaign.seed, replicate, 0).generate_state(1)[0])
     if prov._environment is not None:
-        df = prov._environment(scenario.environment.preset, scenario.days.days, seed, body=prov.body)
+        df = prov._environment(
+            scenario.environment.preset, scenario.days.days, seed, body=prov.body
+        )
         rng = case_rng(scenario.campaign.seed, replicate, 2)
         return [launch_event_from_row(row, rng) for _, row in df.iterrows()]
     # fallback: Poisson launches at the paper's 26/day (obscuration-corrected rate)
@@ -91,24 +94,30 @@ def summarize(df: pd.DataFrame, days: float) -> pd.DataFrame:
     """Samples and sample mass returned per week, per variant (mean and spread over replicates)."""
     weeks = days / 7.0
     g = df.groupby(["variant", "replicate"])
-    per = pd.DataFrame({
-        "launches": g.size(),
-        "detected": g["t_detect_s"].apply(lambda s: int(np.isfinite(s).sum())),
-        "sorties": g["t_depart_s"].apply(lambda s: int(np.isfinite(s).sum())),
-        "samples": g["success"].sum(),
-        "sample_mass_kg": g["sample_mass_kg"].sum(),
-    }).reset_index()
+    per = pd.DataFrame(
+        {
+            "launches": g.size(),
+            "detected": g["t_detect_s"].apply(lambda s: int(np.isfinite(s).sum())),
+            "sorties": g["t_depart_s"].apply(lambda s: int(np.isfinite(s).sum())),
+            "samples": g["success"].sum(),
+            "sample_mass_kg": g["sample_mass_kg"].sum(),
+        }
+    ).reset_index()
     per["samples_per_week"] = per["samples"] / weeks
     per["sample_mass_per_week_kg"] = per["sample_mass_kg"] / weeks
-    agg = per.groupby("variant").agg(
-        replicates=("replicate", "size"),
-        launches=("launches", "mean"),
-        detected=("detected", "mean"),
-        sorties=("sorties", "mean"),
-        samples_per_week=("samples_per_week", "mean"),
-        samples_per_week_std=("samples_per_week", "std"),
-        sample_mass_per_week_kg=("sample_mass_per_week_kg", "mean"),
-    ).reset_index()
+    agg = (
+        per.groupby("variant")
+        .agg(
+            replicates=("replicate", "size"),
+            launches=("launches", "mean"),
+            detected=("detected", "mean"),
+            sorties=("sorties", "mean"),
+            samples_per_week=("samples_per_week", "mean"),
+            samples_per_week_std=("samples_per_week", "std"),
+            sample_mass_per_week_kg=("sample_mass_per_week_kg", "mean"),
+        )
+        .reset_index()
+    )
     return agg.fillna({"samples_per_week_std": 0.0})
 
 
@@ -139,8 +148,15 @@ def run_days(
         for name, sc in variants:
             sj = json.dumps(sc.model_dump(mode="json", by_alias=True))
             for r in range(scenario.days.replicates):
-                f = client.submit(run_days_task, sj, name, r, pure=False, retries=2,
-                                  key=f"mission-days-{name}-{r}-{time.time_ns()}")
+                f = client.submit(
+                    run_days_task,
+                    sj,
+                    name,
+                    r,
+                    pure=False,
+                    retries=2,
+                    key=f"mission-days-{name}-{r}-{time.time_ns()}",
+                )
                 futs[f.key] = (name, r)
                 flist.append(f)
         for fut in as_completed(flist):
@@ -151,8 +167,11 @@ def run_days(
     df = pd.concat([t.to_pandas() for t in tables], ignore_index=True)
     summary = summarize(df, scenario.days.days)
     write_table(summary, out_dir / SUMMARY_NAME)
-    write_manifest(out_dir, seed=scenario.campaign.seed,
-                   config=scenario.model_dump(mode="json", by_alias=True), command="mission days",
-                   extra={"providers": sources, "wall_s": time.perf_counter() - t0,
-                          "mode": "days"})
+    write_manifest(
+        out_dir,
+        seed=scenario.campaign.seed,
+        config=scenario.model_dump(mode="json", by_alias=True),
+        command="mission days",
+        extra={"providers": sources, "wall_s": time.perf_counter() - t0, "mode": "days"},
+    )
     return summary

@@ -134,7 +134,7 @@ def lambert_universal(
     """Zero-revolution Lambert by universal variables and bisection (fallback: lambert).
 
     Bate, Mueller & White (1971) / Curtis (2013) Algorithm 5.2, bisection on z in
-    (-4 pi^2, 4 pi^2) so it cannot diverge. Vectorised over rows of ``r1``, ``r2`` (N,3) and ``tof``.
+    (-4000, 4 pi^2) so it cannot diverge. Vectorised over rows of ``r1``, ``r2`` (N,3), ``tof``.
     Returns ``v1, v2 (N,3)`` and ``status (N,)`` (0 ok, 1 no solution).
     """
     r1 = np.atleast_2d(np.asarray(r1, dtype=float))
@@ -258,12 +258,13 @@ def sample_launch_fallback(preset: str, rng: np.random.Generator, constants: Bod
     """One ejection event (fallback: environment=fallback sampler).
 
     Paper preset: speed 6 cm/s + exponential of mean 3.5 cm/s (mean 9.5 cm/s, capped at 3.3 m/s),
-    diameter 1-10 cm with cumulative N(>d) ~ d^-2. Literature preset: diameter log-normal with median
-    0.74 cm clipped to 0.22-6.1 cm (Chesley et al. 2020), speed log-normal median 13 cm/s clipped to
-    7 cm/s-3.3 m/s (Pelgrift et al. 2020; ~15 % escape, REFERENCES.md section 7). Both: latitude
-    +-20-75 deg (Pelgrift: >80 % mid-latitudes), local solar time 12:44-18:52 (Pelgrift), direction
-    within 30 deg of the local vertical, spin log-uniform 0.05-5 rad/s (assumption), time of day
-    uniform. Returns body-fixed launch site and velocity relative to the surface.
+    diameter 1-10 cm with cumulative N(>d) ~ d^-2. Literature preset: diameter log-normal with
+    median 0.74 cm clipped to 0.22-6.1 cm (Chesley et al. 2020), speed log-normal median 13 cm/s
+    clipped to 7 cm/s-3.3 m/s (Pelgrift et al. 2020; ~15 % escape, REFERENCES.md section 7).
+    Both: latitude +-20-75 deg (Pelgrift: >80 % mid-latitudes), local solar time 12:44-18:52
+    (Pelgrift), direction within 30 deg of the local vertical, spin log-uniform 0.05-5 rad/s
+    (assumption), time of day uniform. Returns the site (latitude, local solar time) and the launch
+    speed, cone angle and azimuth relative to the surface.
     """
     if preset == "paper":
         speed = min(0.06 + rng.exponential(0.035), 3.3)

@@ -143,9 +143,7 @@ def visible(
     return sunlit & clear & in_range
 
 
-def detect(
-    prov: Providers, traj: Trajectory, diameter: float, cfg: MothershipConfig
-) -> Detection:
+def detect(prov: Providers, traj: Trajectory, diameter: float, cfg: MothershipConfig) -> Detection:
     """Phase 1: the mothership's camera images every ``camera_cadence_s`` from launch.
 
     With the environment room's ``observe`` (nadir camera, field of view, brightness limit with
@@ -160,8 +158,15 @@ def detect(
     r_p = traj.state_at(times)[:, :3]
     r_m = mothership_state(prov.mu, cfg, times)[:, :3]
     if prov._observe is not None:
-        res = prov._observe(r_p[None], times, np.ones((1, times.size), dtype=bool),
-                            np.array([diameter]), prov.body, prov._obs_config, prov._sun_config)
+        res = prov._observe(
+            r_p[None],
+            times,
+            np.ones((1, times.size), dtype=bool),
+            np.array([diameter]),
+            prov.body,
+            prov._obs_config,
+            prov._sun_config,
+        )
         hits = np.asarray(res["detected"][0], dtype=bool)
         # confirmed once the camera has seen it in min_track_frames frames
         count = np.cumsum(hits)
@@ -185,30 +190,45 @@ class Assignment:
 
 
 def lambert_both(
-    prov: Providers, craft: np.ndarray, r1: np.ndarray, tgt: np.ndarray, tof: np.ndarray
+    prov: Providers,
+    craft: np.ndarray,
+    r1: np.ndarray,
+    tgt: np.ndarray,
+    tof: np.ndarray,
+    planner: bool = True,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Both zero-rev branches (prograde and retrograde about z_N); per row the one with the
     smaller departure + arrival Delta-v. Needed because daughters fly polar orbits, where
     'prograde' about the spin pole is no preference at all."""
-    a1, a2, sa = prov.lambert(r1, tgt[:, :3], tof, prograde=True)
-    b1, b2, sb = prov.lambert(r1, tgt[:, :3], tof, prograde=False)
+    a1, a2, sa = prov.lambert(r1, tgt[:, :3], tof, prograde=True, planner=planner)
+    b1, b2, sb = prov.lambert(r1, tgt[:, :3], tof, prograde=False, planner=planner)
     ca = np.linalg.norm(a1 - craft[3:], axis=1) + np.linalg.norm(tgt[:, 3:] - a2, axis=1)
     cb = np.linalg.norm(b1 - craft[3:], axis=1) + np.linalg.norm(tgt[:, 3:] - b2, axis=1)
     ca = np.where(sa == 0, ca, np.inf)
     cb = np.where(sb == 0, cb, np.inf)
     use_b = cb < ca
-    return (np.where(use_b[:, None], b1, a1), np.where(use_b[:, None], b2, a2),
-            np.where(use_b, sb, sa))
+    return (
+        np.where(use_b[:, None], b1, a1),
+        np.where(use_b[:, None], b2, a2),
+        np.where(use_b, sb, sa),
+    )
 
 
 def correction(
-    prov: Providers, r: np.ndarray, v: np.ndarray, aim: np.ndarray, tof: float
+    prov: Providers,
+    r: np.ndarray,
+    v: np.ndarray,
+    aim: np.ndarray,
+    tof: float,
+    planner: bool = True,
 ) -> np.ndarray | None:
     """Re-targeting Lambert arc from ``(r, v)`` to ``aim`` in ``tof`` [s]: the branch closest to
     the current velocity (a mid-course correction), or ``None`` if neither branch solves."""
     best = None
     for pro in (True, False):
-        v1, _v2, st = prov.lambert(r[None, :], aim[None, :], np.array([tof]), prograde=pro)
+        v1, _v2, st = prov.lambert(
+            r[None, :], aim[None, :], np.array([tof]), prograde=pro, planner=planner
+        )
         if st[0] == 0 and np.isfinite(v1).all():
             if best is None or np.linalg.norm(v1[0] - v) < np.linalg.norm(best - v):
                 best = v1[0].copy()
@@ -243,6 +263,10 @@ def best_transfer(
     # cheap pre-filter (arcs through the inner half of the body), then the exact clearance test
     # above the local surface for the cheapest candidates
     ok = (status == 0) & (rmin >= 0.5 * prov.radius_ref) & np.isfinite(dv_dep) & np.isfinite(dv_arr)
+    # propellant-equivalent Delta-v: burns are flown along the layout's most efficient axis
+    fac = prov.dv_factor()
+    dv_dep = dv_dep * fac
+    dv_arr = dv_arr * fac
     cost = np.where(ok, dv_dep + dv_arr, np.inf)
     chosen = -1
     for k in np.argsort(cost)[:max_checks]:
@@ -352,14 +376,26 @@ def track(
         return _track_fallback(prov, truth, observer, times, cfg, rng)
     xs = observer.state_at(times)
     xp = truth.state_at(times)
-    sig = np.array([cfg.craft_sigma_pos_m] * 3 + [cfg.craft_sigma_vel_m_s] * 3
-                   + [cfg.init_sigma_pos_m] * 3 + [cfg.init_sigma_vel_m_s] * 3)
+    sig = np.array(
+        [cfg.craft_sigma_pos_m] * 3
+        + [cfg.craft_sigma_vel_m_s] * 3
+        + [cfg.init_sigma_pos_m] * 3
+        + [cfg.init_sigma_vel_m_s] * 3
+    )
     P0 = np.diag(sig**2)
     x0 = np.concatenate((xs[0], xp[0])) + sig * rng.standard_normal(12)
     res = prov._nav(
-        xs, xp, times, mu=prov.mu, noise_rad=cfg.sigma_los_rad, filter=cfg.filter,
-        seed=int(rng.integers(0, 2**62)), x0=x0, P0=P0,
-        occultation_radius_m=prov.radius_ref, converge_sigma_m=cfg.converge_pos_m,
+        xs,
+        xp,
+        times,
+        mu=prov.mu,
+        noise_rad=cfg.sigma_los_rad,
+        filter=cfg.filter,
+        seed=int(rng.integers(0, 2**62)),
+        x0=x0,
+        P0=P0,
+        occultation_radius_m=prov.radius_ref,
+        converge_sigma_m=cfg.converge_pos_m,
         landed=bool(truth.outcome == 1 and truth.t_end <= t_stop + 1e-9),
     )
     err = np.asarray(res.errors)[:, 6:12]
@@ -367,8 +403,14 @@ def track(
     if not res.converged or res.convergence_time is None:
         return Tracking(False, times=times[ok], err=err[ok])
     tc = float(res.convergence_time)
-    return Tracking(True, tc, times[ok], err[ok], float(np.sqrt(np.trace(res.P_particle[:3, :3]))),
-                    float(np.sqrt(np.trace(res.P_particle[3:, 3:]))))
+    return Tracking(
+        True,
+        tc,
+        times[ok],
+        err[ok],
+        float(np.sqrt(np.trace(res.P_particle[:3, :3]))),
+        float(np.sqrt(np.trace(res.P_particle[3:, 3:]))),
+    )
 
 
 def _track_fallback(
@@ -393,7 +435,9 @@ def _track_fallback(
     sig_vel = sig_pos * np.sqrt(12.0 / k) / span
     ok = (k >= 3) & (sig_pos <= cfg.converge_pos_m)
     z = rng.standard_normal((times.size, 6))
-    err = np.concatenate((z[:, :3] * sig_pos[:, None], z[:, 3:] * sig_vel[:, None]), axis=1) / np.sqrt(3)
+    err = np.concatenate(
+        (z[:, :3] * sig_pos[:, None], z[:, 3:] * sig_vel[:, None]), axis=1
+    ) / np.sqrt(3)
     if not ok.any():
         return Tracking(False, times=times, err=err)
     j = int(np.argmax(ok))
@@ -474,7 +518,7 @@ def plan_intercept(
         aim = pred.state_at(t_arr)[:3]
         v1n = correction(prov, r, v, aim, t_arr - t)
         if v1n is not None:
-            out.dv_midcourse += float(np.linalg.norm(v1n - v))
+            out.dv_midcourse += float(np.linalg.norm(v1n - v)) * prov.dv_factor()
             v = v1n
             out.n_replans += 1
     if t < t_arr:
@@ -530,8 +574,9 @@ def terminal(
 
     The commanded Delta-v is the relative velocity plus a start/stop pair that closes the miss
     distance in ``t_close`` [s]. It is delivered in the craft's body axes (z along the spin axis)
-    by the thruster layout and allocator, with an optional failed thruster; the allocator's
-    shortfall adds to the residual relative velocity at contact. Close-range sensing leaves
+    by the thruster layout and allocator, with an optional failed thruster: the matching burn
+    along the layout's most efficient axis (free attitude), the stop burn in the spin-aligned
+    axes; a burn the remaining thrusters cannot make adds to the relative velocity at contact. Close-range sensing leaves
     ``sigma_pos_m`` / ``sigma_vel_m_s`` errors. The contact state handed to the capture model is
     the lateral offset, the closing speed along the grappler axis (commanded approach speed +
     axial velocity error + the rim speed ``spin * d/2 * sin(err)`` that an alignment error
@@ -544,9 +589,15 @@ def terminal(
     dv_rel = particle[3:] - arrival[3:]
     dcm = _frame_from_axis(spin_axis)
     pair = miss / t_close
-    res1 = prov.thrust(dcm @ (dv_rel + pair), mass_kg, failed)
+    # the matching burn has a free attitude: the craft turns its most efficient axis along it;
+    # the stop burn is flown already aligned with the rock's spin axis (craft z)
+    best_dir, _eta = prov.best_attitude(failed)
+    res1 = prov.thrust(best_dir * float(np.linalg.norm(dv_rel + pair)), mass_kg, failed)
     res2 = prov.thrust(dcm @ (-pair), mass_kg, failed)
-    shortfall = (dcm @ (dv_rel + pair) - res1["dv_achieved"]) + (dcm @ (-pair) - res2["dv_achieved"])
+    # a burn the remaining thrusters cannot make is missing at contact
+    shortfall = dcm @ (-pair) - res2["dv_achieved"]
+    if not res1["feasible"]:
+        shortfall = shortfall + dcm @ (dv_rel + pair)
     err = np.radians(cfg.align_sigma_deg) * abs(rng.standard_normal())
     lateral = rng.standard_normal(2) * cfg.sigma_pos_m
     vel_err = rng.standard_normal(3) * cfg.sigma_vel_m_s + shortfall
@@ -610,15 +661,18 @@ def return_and_dock(
     t_arr = t0 + np.linspace(cfg.tof_min_s, cfg.tof_max_s, cfg.n_tof)
     ms = mothership_state(prov.mu, ms_cfg, t_arr)
     r1 = np.broadcast_to(craft[:3], (t_arr.size, 3))
-    v1, v2, status = lambert_both(prov, craft, r1, ms, t_arr - t0)
+    v1, v2, status = lambert_both(prov, craft, r1, ms, t_arr - t0, planner=False)
     rmin = prov.arc_min_radius(r1, v1, ms[:, :3], t_arr - t0)
     ok = (status == 0) & (rmin >= 0.5 * prov.radius_ref)
-    cost = np.where(ok, np.linalg.norm(v1 - craft[3:], axis=1)
-                    + np.linalg.norm(ms[:, 3:] - v2, axis=1), np.inf)
+    fac = prov.dv_factor()  # propellant-equivalent Delta-v (see best_transfer)
+    cost = fac * np.where(
+        ok, np.linalg.norm(v1 - craft[3:], axis=1) + np.linalg.norm(ms[:, 3:] - v2, axis=1), np.inf
+    )
     # the capture point may itself be low (a descending particle): the arc must then not dip
     # below where it starts
-    start_alt = float(np.linalg.norm(craft[:3]) - prov.surface_radius(craft[None, :3],
-                                                                       np.array([t0]))[0])
+    start_alt = float(
+        np.linalg.norm(craft[:3]) - prov.surface_radius(craft[None, :3], np.array([t0]))[0]
+    )
     need = min(guid.min_altitude_m, start_alt - 0.5)
     k = -1
     for j in np.argsort(cost)[:6]:
@@ -632,7 +686,7 @@ def return_and_dock(
     if cost[k] > dv_left:
         return Return("dv", dv=float(cost[k]), t_depart=t0)
     out = Return("ok", t_depart=t0)
-    out.dv = float(np.linalg.norm(v1[k] - craft[3:]))
+    out.dv = fac * float(np.linalg.norm(v1[k] - craft[3:]))
     t_mid = 0.5 * (t0 + t_arr[k])
     seg = prov.propagate(craft[:3], v1[k], t0, t_mid - t0, dt_sample)
     out.path.append(seg)
@@ -640,9 +694,9 @@ def return_and_dock(
         out.status = "crashed"
         return out
     r, v = seg.states[-1, :3], seg.states[-1, 3:]
-    v1b = correction(prov, r, v, ms[k, :3], t_arr[k] - t_mid)
+    v1b = correction(prov, r, v, ms[k, :3], t_arr[k] - t_mid, planner=False)
     if v1b is not None:
-        out.dv += float(np.linalg.norm(v1b - v))
+        out.dv += fac * float(np.linalg.norm(v1b - v))
         v = v1b
     seg = prov.propagate(r, v, t_mid, t_arr[k] - t_mid, dt_sample)
     out.path.append(seg)
@@ -652,7 +706,10 @@ def return_and_dock(
     end = seg.states[-1]
     ms_k = ms[k]
     # the arrival miss left by the truth model is nulled by the final approach (costing dv)
-    out.dv += float(np.linalg.norm(ms_k[3:] - end[3:])) + 2 * float(np.linalg.norm(ms_k[:3] - end[:3])) / 300.0
+    out.dv += fac * (
+        float(np.linalg.norm(ms_k[3:] - end[3:]))
+        + 2 * float(np.linalg.norm(ms_k[:3] - end[:3])) / 300.0
+    )
     out.miss_m = float(np.linalg.norm(rng.standard_normal(3) * cfg.docking_sigma_m))
     out.t_docked = float(t_arr[k] + 300.0)
     out.docked = out.miss_m <= cfg.docking_tolerance_m

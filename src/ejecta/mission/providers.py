@@ -52,8 +52,12 @@ class Trajectory:
         h11 = s_**3 - s_**2
         pos = h00 * p0 + h10 * m0 + h01 * p1 + h11 * m1
         hh = np.where(h > 0, h, 1.0)[..., None]
-        vel = ((6 * s_**2 - 6 * s_) * p0 + (3 * s_**2 - 4 * s_ + 1) * m0
-               + (-6 * s_**2 + 6 * s_) * p1 + (3 * s_**2 - 2 * s_) * m1) / hh
+        vel = (
+            (6 * s_**2 - 6 * s_) * p0
+            + (3 * s_**2 - 4 * s_ + 1) * m0
+            + (-6 * s_**2 + 6 * s_) * p1
+            + (3 * s_**2 - 2 * s_) * m1
+        ) / hh
         return np.concatenate((pos, vel), axis=-1)
 
 
@@ -82,6 +86,8 @@ class Providers:
     _sun_config: Any = None
     _surface_grid: Any = None
     _run_capture: Any = None
+    _best_dir: dict[int, tuple[np.ndarray, float]] = field(default_factory=dict)
+    counters: dict[str, int] = field(default_factory=lambda: {"surrogate": 0, "exact": 0})
 
     def __post_init__(self) -> None:
         self._resolve_body()
@@ -142,7 +148,10 @@ class Providers:
             from ejecta.guidance import load_default_surrogate  # errors before work starts
 
             self._surrogate = load_default_surrogate()
-            self.sources["guidance"] = "ejecta.guidance surrogate"
+            self.sources["guidance"] = (
+                "ejecta.guidance default surrogate (prograde arcs inside its training domain; "
+                "exact Lambert elsewhere and for returns)"
+            )
         else:
             self.sources["guidance"] = "exact Lambert"
 
@@ -220,7 +229,8 @@ class Providers:
             return
         if term.allocator not in thr.ALLOCATORS:
             raise ValueError(
-                f"terminal.allocator must be one of {sorted(thr.ALLOCATORS)}, got {term.allocator!r}"
+                f"terminal.allocator must be one of {sorted(thr.ALLOCATORS)}, "
+                f"got {term.allocator!r}"
             )
         if term.layout == "default":
             layout = thr.load_default_layout()
@@ -231,7 +241,8 @@ class Providers:
             layout = thr.ThrusterSet.from_json(path)
         if term.failed_thruster >= layout.n:
             raise ValueError(
-                f"terminal.failed_thruster must be in [-1, {layout.n - 1}], got {term.failed_thruster}"
+                f"terminal.failed_thruster must be in [-1, {layout.n - 1}], "
+                f"got {term.failed_thruster}"
             )
         self._thrusters = (thr.delta_v_plan, layout)
         self.sources["thrusters"] = (
@@ -314,9 +325,14 @@ class Providers:
             n = max(2, int(np.ceil(t_max / dt)) + 1)
             grid = t0 + np.linspace(0.0, t_max, n)
             res = dyn.propagate_batch(
-                self.body, r0[None, :], v0[None, :], t0 + t_max,
-                gravity=self.gravity, t0=t0,
-                escape_radius=self.escape_radius(), output_times=grid,
+                self.body,
+                r0[None, :],
+                v0[None, :],
+                t0 + t_max,
+                gravity=self.gravity,
+                t0=t0,
+                escape_radius=self.escape_radius(),
+                output_times=grid,
             )
             valid = np.asarray(res.valid[0], dtype=bool) & (grid <= res.t_end[0])
             times = grid[valid]
@@ -333,18 +349,47 @@ class Providers:
         return Trajectory(times, states, outcome)
 
     def lambert(
-        self, r1: np.ndarray, r2: np.ndarray, tof: np.ndarray, prograde: bool = True
+        self,
+        r1: np.ndarray,
+        r2: np.ndarray,
+        tof: np.ndarray,
+        prograde: bool = True,
+        planner: bool = False,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Zero-revolution Lambert arcs, vectorised (the surrogate when selected).
+        """Zero-revolution Lambert arcs, vectorised.
 
-        ``prograde`` picks the branch whose angular momentum has a positive z_N component."""
-        r1 = np.ascontiguousarray(np.broadcast_to(r1, np.broadcast_shapes(np.shape(r1), np.shape(r2))))
+        ``prograde`` picks the branch whose angular momentum has a positive z_N component.
+        ``planner``: the intercept planner asks (the neural surrogate answers when
+        ``guidance.method = "surrogate"``, inside its training domain)."""
+        r1 = np.ascontiguousarray(
+            np.broadcast_to(r1, np.broadcast_shapes(np.shape(r1), np.shape(r2)))
+        )
         r2 = np.ascontiguousarray(np.broadcast_to(r2, r1.shape))
         tof = np.ascontiguousarray(np.broadcast_to(np.asarray(tof, dtype=float), (r1.shape[0],)))
-        if self._surrogate is not None:
-            v1, v2, _rmin = self._surrogate.predict(r1, r2, tof)
-            ok = np.isfinite(v1).all(axis=1) & np.isfinite(v2).all(axis=1)
-            return np.asarray(v1), np.asarray(v2), (~ok).astype(np.int64)
+        if self._surrogate is not None and planner and prograde:
+            # the surrogate (zero-rev, prograde) answers inside its training domain; the rest
+            # (and retrograde arcs, returns) go to exact Lambert; both are counted per attempt
+            inside = np.asarray(self._surrogate.in_domain(r1, r2, tof), dtype=bool)
+            v1 = np.zeros_like(r1)
+            v2 = np.zeros_like(r1)
+            status = np.ones(len(r1), dtype=np.int64)
+            if inside.any():
+                a, b, _rmin = self._surrogate.predict(r1[inside], r2[inside], tof[inside])
+                v1[inside], v2[inside] = a, b
+                ok = np.isfinite(a).all(axis=1) & np.isfinite(b).all(axis=1)
+                status[inside] = np.where(ok, 0, 1)
+            self.counters["surrogate"] += int(inside.sum())
+            rest = ~inside
+            if rest.any():
+                a, b, st = self._exact(r1[rest], r2[rest], tof[rest], prograde)
+                v1[rest], v2[rest], status[rest] = a, b, st
+            return v1, v2, status
+        return self._exact(r1, r2, tof, prograde)
+
+    def _exact(
+        self, r1: np.ndarray, r2: np.ndarray, tof: np.ndarray, prograde: bool
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        self.counters["exact"] += len(r1)
         if self._lambert is not None:
             v1, v2, status = self._lambert(self.mu, r1, r2, tof, prograde=prograde)
             return np.asarray(v1), np.asarray(v2), np.asarray(status)
@@ -397,7 +442,11 @@ class Providers:
         return ev
 
     def capture(
-        self, offset_m: float, closing_speed: float, spin: float, diameter: float,
+        self,
+        offset_m: float,
+        closing_speed: float,
+        spin: float,
+        diameter: float,
         rng: np.random.Generator,
     ) -> bool:
         """Capture decision from the relative state at contact.
@@ -406,22 +455,64 @@ class Providers:
         interpolated) decides by a Bernoulli draw; with the full MuJoCo model one simulation runs;
         otherwise the fallback rule."""
         if self._envelope is not None:
-            p = float(np.asarray(self._envelope.probability(offset_m, closing_speed, spin,
-                                                            diameter)).ravel()[0])
+            p = float(
+                np.asarray(
+                    self._envelope.probability(offset_m, closing_speed, spin, diameter)
+                ).ravel()[0]
+            )
             return bool(rng.random() < p)
         if self._run_capture is not None:
-            res = self._run_capture(rock_size=float(np.clip(diameter, 0.005, 0.15)),
-                                    offset=offset_m, spin=spin, rel_speed=closing_speed,
-                                    seed=int(rng.integers(0, 2**31)))
+            res = self._run_capture(
+                rock_size=float(np.clip(diameter, 0.005, 0.15)),
+                offset=offset_m,
+                spin=spin,
+                rel_speed=closing_speed,
+                seed=int(rng.integers(0, 2**31)),
+            )
             return bool(res["captured"])
-        return bool(fb.capture_rule(np.array([offset_m]), np.array([closing_speed]),
-                                    np.array([spin]), np.array([diameter]))[0])
+        return bool(
+            fb.capture_rule(
+                np.array([offset_m]),
+                np.array([closing_speed]),
+                np.array([spin]),
+                np.array([diameter]),
+            )[0]
+        )
 
     def n_thrusters(self) -> int:
         """Number of thrusters in the layout (for a random single failure)."""
         if self._thrusters is not None:
             return int(self._thrusters[1].n)
         return 9
+
+    def best_attitude(self, failed: int = -1) -> tuple[np.ndarray, float]:
+        """Body direction along which the layout delivers a torque-free force most efficiently,
+        and that efficiency (|net force| / sum of thrusts); the craft turns this axis along a
+        burn whose attitude is free. Searched over the thrust axes and 26 cube directions;
+        cached per failed thruster. (1, 0, 0) and 1.0 without the thrusters module."""
+        if self._thrusters is None:
+            return np.array([1.0, 0.0, 0.0]), 1.0
+        if failed not in self._best_dir:
+            plan_fn, layout = self._thrusters
+            cube = np.array([(i, j, k) for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)
+                             if (i, j, k) != (0, 0, 0)], dtype=float)
+            cand = np.vstack((-np.asarray(layout.directions, dtype=float),
+                              np.asarray(layout.directions, dtype=float), cube))
+            cand /= np.linalg.norm(cand, axis=1, keepdims=True)
+            best = (cand[0], 0.0)
+            for d in cand:
+                plan = plan_fn(layout, 0.01 * d, 1.0, self.scenario.terminal.isp_s,
+                               allocator=self.scenario.terminal.allocator,
+                               failed=None if failed < 0 else failed)
+                if plan.feasible and plan.efficiency > best[1]:
+                    best = (d.copy(), float(plan.efficiency))
+            self._best_dir[failed] = best
+        return self._best_dir[failed]
+
+    def dv_factor(self) -> float:
+        """Propellant-equivalent Delta-v per unit of physical Delta-v for a free-attitude burn
+        with the nominal layout (1 / best efficiency)."""
+        return 1.0 / self.best_attitude(-1)[1]
 
     def thrust(self, dv_vec_body: np.ndarray, mass_kg: float, failed: int) -> dict:
         """Deliver a Delta-v (craft body axes) with the layout and allocator.
@@ -436,11 +527,22 @@ class Providers:
         term = self.scenario.terminal
         if self._thrusters is not None:
             plan_fn, layout = self._thrusters
-            plan = plan_fn(layout, dv_vec_body, mass_kg, term.isp_s, allocator=term.allocator,
-                           failed=None if failed < 0 else failed)
+            plan = plan_fn(
+                layout,
+                dv_vec_body,
+                mass_kg,
+                term.isp_s,
+                allocator=term.allocator,
+                failed=None if failed < 0 else failed,
+            )
             if not plan.feasible:
-                return {"dv_achieved": np.zeros(3), "dv_cost_m_s": 0.0, "impulse_n_s": 0.0,
-                        "propellant_kg": 0.0, "feasible": False}
+                return {
+                    "dv_achieved": np.zeros(3),
+                    "dv_cost_m_s": 0.0,
+                    "impulse_n_s": 0.0,
+                    "propellant_kg": 0.0,
+                    "feasible": False,
+                }
             eff = max(float(plan.efficiency), 1e-12)
             return {
                 "dv_achieved": dv_vec_body.copy(),

@@ -29,8 +29,14 @@ def representative_attempt(df: pd.DataFrame) -> int:
     if len(ok):
         med = ok["dv_total_m_s"].median()
         return int(ok.iloc[int(np.argmin(np.abs(ok["dv_total_m_s"].to_numpy() - med)))]["attempt"])
-    stages = ["t_docked_s", "t_contact_s", "t_arrive_s", "t_depart_s", "t_converged_s",
-              "t_detect_s"]
+    stages = [
+        "t_docked_s",
+        "t_contact_s",
+        "t_arrive_s",
+        "t_depart_s",
+        "t_converged_s",
+        "t_detect_s",
+    ]
     for col in stages:
         m = np.isfinite(df[col].to_numpy(dtype=float))
         if m.any():
@@ -48,20 +54,25 @@ def weekly_estimate(df: pd.DataFrame, scenario: Any) -> tuple[pd.DataFrame, str]
     try:
         from ejecta.environment import sample_launches
 
-        per_week = float(len(sample_launches(scenario.environment.preset, 7.0,
-                                             scenario.campaign.seed)))
+        per_week = float(
+            len(sample_launches(scenario.environment.preset, 7.0, scenario.campaign.seed))
+        )
     except ImportError:  # pragma: no cover - environment room absent
         per_week = 26.0 * 7
     p = float(df["success"].mean()) if len(df) else 0.0
     mass = float(df.loc[df["success"], "sample_mass_kg"].mean()) if p > 0 else 0.0
-    summary = pd.DataFrame({
-        "variant": [f"campaign (fleet {scenario.fleet.size})"],
-        "samples_per_week": [p * per_week],
-        "samples_per_week_std": [0.0],
-        "sample_mass_per_week_kg": [p * per_week * mass],
-    })
-    note = (f"upper bound: success rate x {per_week:.0f} launches/week, fleet never busy; "
-            "see `ejecta mission days`")
+    summary = pd.DataFrame(
+        {
+            "variant": [f"campaign (fleet {scenario.fleet.size})"],
+            "samples_per_week": [p * per_week],
+            "samples_per_week_std": [0.0],
+            "sample_mass_per_week_kg": [p * per_week * mass],
+        }
+    )
+    note = (
+        f"upper bound: success rate x {per_week:.0f} launches/week, fleet never busy; "
+        "see `ejecta mission days`"
+    )
     return summary, note
 
 
@@ -126,8 +137,10 @@ def write_report(
         raise ValueError(f"attempt {rep} is not in the campaign (0..{n - 1})")
     detail = run_attempt(scen, rep, detail=True)
     stored = df[df["attempt"] == rep].iloc[0]
-    reproduced = (bool(detail.row["success"]) == bool(stored["success"])
-                  and detail.row["failure_reason"] == stored["failure_reason"])
+    reproduced = (
+        bool(detail.row["success"]) == bool(stored["success"])
+        and detail.row["failure_reason"] == stored["failure_reason"]
+    )
     figs["timeline"] = pm.fig_timeline(
         stored, detail.particle.t_end if detail.particle is not None else None
     )
@@ -152,8 +165,13 @@ def write_report(
         v = df[col].to_numpy(dtype=float)
         v = v[np.isfinite(v) & (v > 0)]
         if v.size:
-            phase_rows.append((name, f"n={v.size}, median {np.median(v):.3f} m/s, "
-                                     f"90% {np.percentile(v, 90):.3f} m/s"))
+            phase_rows.append(
+                (
+                    name,
+                    f"n={v.size}, median {np.median(v):.3f} m/s, "
+                    f"90% {np.percentile(v, 90):.3f} m/s",
+                )
+            )
     status = manifest.get("status", "?")
     html_text = f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">
@@ -172,14 +190,30 @@ particle and docked ({k}/{n}); Wilson 95% interval
 <span id="success-ci">[{100 * lo:.1f}%, {100 * hi:.1f}%]</span>. Campaign status: {status}.</p>
 <h2>Provenance</h2>
 {_table([(k_, v_) for k_, v_ in providers.items()])}
-<p class="fallback">{"<br>".join(html.escape(f) for f in fallbacks) if fallbacks else
-                     "No stand-in models: every phase ran the owning room's code."}</p>
-{_table([("seed", str(manifest.get("seed"))), ("preset", scen.environment.preset),
-         ("fleet", f"{scen.fleet.size} daughters, {scen.fleet.deployment}, "
-                   f"{scen.fleet.orbit_radius_m:.0f} m"),
-         ("mothership", f"{scen.mothership.orbit} orbit, {scen.mothership.orbit_radius_m:.0f} m"),
-         ("guidance", f"{scen.guidance.method}, budget {scen.guidance.dv_budget_m_s} m/s"),
-         ("ejecta version", str(manifest.get("ejecta_version")))])}
+<p class="fallback">{
+        "<br>".join(html.escape(f) for f in fallbacks)
+        if fallbacks
+        else "No stand-in models: every phase ran the owning room's code."
+    }</p>
+{
+        _table(
+            [
+                ("seed", str(manifest.get("seed"))),
+                ("preset", scen.environment.preset),
+                (
+                    "fleet",
+                    f"{scen.fleet.size} daughters, {scen.fleet.deployment}, "
+                    f"{scen.fleet.orbit_radius_m:.0f} m",
+                ),
+                (
+                    "mothership",
+                    f"{scen.mothership.orbit} orbit, {scen.mothership.orbit_radius_m:.0f} m",
+                ),
+                ("guidance", f"{scen.guidance.method}, budget {scen.guidance.dv_budget_m_s} m/s"),
+                ("ejecta version", str(manifest.get("ejecta_version"))),
+            ]
+        )
+    }
 <h2>Outcomes</h2>
 <img src="failure_reasons.png" alt="failure reasons">
 {_table([(str(r), str(c)) for r, c in reasons.items()])}

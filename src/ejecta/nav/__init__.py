@@ -8,6 +8,7 @@ trajectories. This package makes it testable:
   tangent-plane form; optional LOS to Bennu's centre.
 - :mod:`ejecta.nav.filters`: the :data:`FILTERS` registry (paper's 18-state EKF, 12-state EKF
   and iterated EKF with variational STM, constant-gain schedules) behind :class:`NavFilter`.
+- :mod:`ejecta.nav.batch`: batch least-squares initial orbit determination (to start a filter).
 - :mod:`ejecta.nav.consistency`: NEES/NIS against chi-square bands.
 - :mod:`ejecta.nav.tracking`: :func:`track` (one run; what the mission calls) and
   :func:`run_tracking` (seeded Monte Carlo behind ``ejecta nav run``).
@@ -20,6 +21,7 @@ Example
 >>> r.converged, r.x_particle, r.P_particle          # doctest: +SKIP
 """
 
+from ejecta.nav.batch import BatchResult, batch_least_squares
 from ejecta.nav.config import ManeuverConfig, NavRunConfig, NavScenario
 from ejecta.nav.consistency import chi2_band, nees, summarize
 from ejecta.nav.filters import (
@@ -39,6 +41,8 @@ from ejecta.nav.tracking import TrackResult, run_tracking, track
 run_monte_carlo = run_tracking
 
 __all__ = [
+    "BatchResult",
+    "batch_least_squares",
     "DEFAULT_FILTER",
     "FILTERS",
     "FORMS",

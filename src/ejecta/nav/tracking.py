@@ -46,9 +46,10 @@ class TrackResult:
     x_spacecraft, P_spacecraft : (6,), (6, 6)
         Same for the spacecraft.
     t_end : float [s]
-        Last epoch of the track.
+        Last epoch of the track (the last frame in reach when the particle left the view).
     end_reason : str
-        ``"duration"``, ``"landed"`` (the particle reached the surface) or the loss reason.
+        ``"duration"``, ``"landed"`` (the particle reached the surface), ``"left the view"``
+        (beyond ``max_range_m`` at the end) or why the filter lost the track.
     errors : (T, 12)
         Estimate minus truth [r_s, v_s, r_p, v_p].
     nees : (T,)
@@ -211,6 +212,13 @@ def track(
     ne = _nees(err, res.P)
     conv, tconv = _convergence(times, res.P, converge_sigma_m, res.lost)
     reason = res.status if res.lost else ("landed" if landed else "duration")
+    t_end = float(times[-1])
+    out_of_range = np.linalg.norm(xp[:, :3] - xs[:, :3], axis=1) > max_range_m
+    if not res.lost and out_of_range[-1]:
+        # the particle left the camera's reach for good: the track ends at the last frame
+        seen = np.flatnonzero(~out_of_range)
+        reason = "left the view"
+        t_end = float(times[seen[-1]]) if seen.size else float(times[0])
     return TrackResult(
         converged=conv,
         convergence_time=tconv,
@@ -218,7 +226,7 @@ def track(
         P_particle=res.P[-1, 6:12, 6:12].copy(),
         x_spacecraft=res.x[-1, 0:6].copy(),
         P_spacecraft=res.P[-1, 0:6, 0:6].copy(),
-        t_end=float(times[-1]),
+        t_end=t_end,
         end_reason=reason,
         errors=err,
         nees=ne,

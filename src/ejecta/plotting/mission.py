@@ -81,8 +81,17 @@ def binned_rate(x: np.ndarray, ok: np.ndarray, edges: np.ndarray) -> pd.DataFram
         m = (x >= lo) & (x < hi)
         n, k = int(m.sum()), int(ok[m].sum())
         low, high = wilson_interval(k, n)
-        rows.append({"lo": lo, "hi": hi, "n": n, "k": k,
-                     "rate": k / n if n else np.nan, "low": low, "high": high})
+        rows.append(
+            {
+                "lo": lo,
+                "hi": hi,
+                "n": n,
+                "k": k,
+                "rate": k / n if n else np.nan,
+                "low": low,
+                "high": high,
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -100,10 +109,16 @@ def fig_success_vs(df: pd.DataFrame) -> Figure:
         b = binned_rate(x, ok, edges)
         mid = np.sqrt(b["lo"] * b["hi"])
         has = b["n"] > 0
-        ax.errorbar(mid[has], b["rate"][has],
-                    yerr=[np.clip(b["rate"] - b["low"], 0, None)[has],
-                          np.clip(b["high"] - b["rate"], 0, None)[has]],
-                    fmt="o-", capsize=3)
+        ax.errorbar(
+            mid[has],
+            b["rate"][has],
+            yerr=[
+                np.clip(b["rate"] - b["low"], 0, None)[has],
+                np.clip(b["high"] - b["rate"], 0, None)[has],
+            ],
+            fmt="o-",
+            capsize=3,
+        )
         for xm, n in zip(mid[has], b["n"][has], strict=True):
             ax.annotate(f"n={n}", (xm, 1.02), ha="center", fontsize=7)
         ax.set_xscale("log")
@@ -130,8 +145,12 @@ def fig_per_week(summary: pd.DataFrame, note: str = "") -> Figure:
 
 
 TIMELINE = (
-    ("launch", "t_launch_s"), ("detected", "t_detect_s"), ("filter converged", "t_converged_s"),
-    ("depart", "t_depart_s"), ("arrive", "t_arrive_s"), ("contact", "t_contact_s"),
+    ("launch", "t_launch_s"),
+    ("detected", "t_detect_s"),
+    ("filter converged", "t_converged_s"),
+    ("depart", "t_depart_s"),
+    ("arrive", "t_arrive_s"),
+    ("contact", "t_contact_s"),
     ("docked", "t_docked_s"),
 )
 
@@ -139,13 +158,22 @@ TIMELINE = (
 def fig_timeline(row: dict[str, Any] | pd.Series, t_end_flight: float | None = None) -> Figure:
     """Timeline of one attempt: its events and the phases between them [min after launch]."""
     t0 = float(row["t_launch_s"])
-    pts = [(name, (float(row[c]) - t0) / 60.0) for name, c in TIMELINE
-           if c in row and np.isfinite(float(row[c]))]
+    pts = [
+        (name, (float(row[c]) - t0) / 60.0)
+        for name, c in TIMELINE
+        if c in row and np.isfinite(float(row[c]))
+    ]
     fig, ax = plt.subplots(figsize=(9, 2.8), layout="constrained")
     colors = plt.cm.viridis(np.linspace(0, 0.9, max(len(pts), 2)))
     for i in range(len(pts) - 1):
-        ax.barh(0, pts[i + 1][1] - pts[i][1], left=pts[i][1], color=colors[i], height=0.4,
-                label=f"{pts[i][0]} -> {pts[i + 1][0]}")
+        ax.barh(
+            0,
+            pts[i + 1][1] - pts[i][1],
+            left=pts[i][1],
+            color=colors[i],
+            height=0.4,
+            label=f"{pts[i][0]} -> {pts[i + 1][0]}",
+        )
     for i, (name, t) in enumerate(pts):
         ax.plot([t, t], [-0.3, 0.3], "k-", lw=0.8)
         ax.annotate(name, (t, 0.32 + 0.12 * (i % 2)), ha="center", fontsize=8)
@@ -163,8 +191,9 @@ def fig_timeline(row: dict[str, Any] | pd.Series, t_end_flight: float | None = N
     return fig
 
 
-def fig_trajectories_3d(detail: Any, vertices: np.ndarray | None = None,
-                        faces: np.ndarray | None = None) -> Any:
+def fig_trajectories_3d(
+    detail: Any, vertices: np.ndarray | None = None, faces: np.ndarray | None = None
+) -> Any:
     """Interactive plotly 3D view of one attempt: body, particle, daughter, mothership.
 
     ``detail`` is an :class:`ejecta.mission.attempt.AttemptDetail`; positions in the inertial
@@ -174,13 +203,32 @@ def fig_trajectories_3d(detail: Any, vertices: np.ndarray | None = None,
 
     fig = go.Figure()
     if vertices is not None and faces is not None:
-        fig.add_trace(go.Mesh3d(x=vertices[:, 0], y=vertices[:, 1], z=vertices[:, 2],
-                                i=faces[:, 0], j=faces[:, 1], k=faces[:, 2], color="gray",
-                                opacity=0.6, name="body", flatshading=True))
+        fig.add_trace(
+            go.Mesh3d(
+                x=vertices[:, 0],
+                y=vertices[:, 1],
+                z=vertices[:, 2],
+                i=faces[:, 0],
+                j=faces[:, 1],
+                k=faces[:, 2],
+                color="gray",
+                opacity=0.6,
+                name="body",
+                flatshading=True,
+            )
+        )
 
     def line(xyz: np.ndarray, name: str, color: str, dash: str | None = None) -> None:
-        fig.add_trace(go.Scatter3d(x=xyz[:, 0], y=xyz[:, 1], z=xyz[:, 2], mode="lines",
-                                   name=name, line={"color": color, "width": 4, "dash": dash}))
+        fig.add_trace(
+            go.Scatter3d(
+                x=xyz[:, 0],
+                y=xyz[:, 1],
+                z=xyz[:, 2],
+                mode="lines",
+                name=name,
+                line={"color": color, "width": 4, "dash": dash},
+            )
+        )
 
     if detail.particle is not None:
         line(detail.particle.states[:, :3], "particle", "orange")
@@ -193,8 +241,12 @@ def fig_trajectories_3d(detail: Any, vertices: np.ndarray | None = None,
     if detail.mothership is not None:
         line(detail.mothership[:, 1:4], "mothership", "black")
     fig.update_layout(
-        scene={"aspectmode": "data", "xaxis_title": "x_N [m]", "yaxis_title": "y_N [m]",
-               "zaxis_title": "z_N [m]"},
+        scene={
+            "aspectmode": "data",
+            "xaxis_title": "x_N [m]",
+            "yaxis_title": "y_N [m]",
+            "zaxis_title": "z_N [m]",
+        },
         margin={"l": 0, "r": 0, "t": 30, "b": 0},
         title=f"Attempt {int(detail.row['attempt'])} (inertial frame N, Sun along +x)",
         legend={"x": 0, "y": 1},

@@ -16,7 +16,7 @@ class TableDesignConfig(StrictModel):
     gravity: Literal["point_mass", "polyhedron"] = "point_mass"
     scale: float = Field(default=500.0, gt=0.0)
     time_scale: float = Field(default=1500.0, gt=0.0)
-    size_m: float = Field(default=2.0, gt=0.0)
+    size_m: float = Field(default=2.4, gt=0.0)
     resolution_m: float = Field(default=0.01, gt=0.0)
     max_slope_deg: float = Field(default=20.0, gt=0.0, lt=45.0)
     machining_m: float = Field(default=2e-6, ge=0.0)

@@ -46,8 +46,9 @@ def exact_slope(a_mag: np.ndarray, g: float) -> np.ndarray:
     """Slope magnitude ``k`` with ``g k / (1 + k^2) = a`` (small root), NaN where ``a > g/2``."""
     a = np.asarray(a_mag, dtype=float)
     ratio = a / g
-    with np.errstate(invalid="ignore", divide="ignore"):
-        k = np.where(ratio > 1e-12, (1.0 - np.sqrt(1.0 - 4.0 * ratio**2)) / (2.0 * ratio), ratio)
+    # 2r / (1 + sqrt(1 - 4 r^2)) is the small root without the cancellation of 1 - sqrt(...).
+    with np.errstate(invalid="ignore"):
+        k = 2.0 * ratio / (1.0 + np.sqrt(1.0 - 4.0 * ratio**2))
     return np.where(ratio <= 0.5, k, np.nan)
 
 
@@ -224,10 +225,10 @@ def write_stl(path: str | Path, x: np.ndarray, y: np.ndarray, h: np.ndarray, bas
             tris.append(np.stack([t0, t1, b1], 1))
             tris.append(np.stack([t0, b1, b0], 1))
 
-    wall(P[0, :, :], False)
-    wall(P[-1, :, :], True)
-    wall(P[:, 0, :], True)
-    wall(P[:, -1, :], False)
+    wall(P[0, :, :], True)
+    wall(P[-1, :, :], False)
+    wall(P[:, 0, :], False)
+    wall(P[:, -1, :], True)
     T = np.concatenate(tris) * 1e3
     n = np.cross(T[:, 1] - T[:, 0], T[:, 2] - T[:, 0])
     nn = np.linalg.norm(n, axis=1, keepdims=True)
@@ -284,7 +285,7 @@ def design_table(
     gravity: str = "point_mass",
     scale: float = 500.0,
     time_scale: float = 1500.0,
-    size_m: float = 2.0,
+    size_m: float = 2.4,
     resolution_m: float = 0.01,
     max_slope_deg: float = 20.0,
     machining_m: float = 2e-6,

@@ -1,0 +1,130 @@
+"""Capture-campaign throughput: attempts per second per core, 1 vs 2 dask workers, where time goes.
+
+There is no external anchor for an end-to-end capture attempt; the side-by-side figures are
+(a) ejecta's serial throughput against the issue's target of 1 attempt/s/core, and (b) the
+steady-state throughput of a 2-worker LocalCluster against a 1-worker one in the same process
+(target >= 1.7x). "Steady state" excludes cluster start-up and each worker's first batch (numba
+cache loads, shape tables), which the script reports separately.
+
+Usage: ``python benchmarks/bench_mission.py [--quick]``; writes ``results/bench/mission.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ejecta.mission import load_scenario, run_attempt
+from ejecta.mission.campaign import load_attempts, run_campaign
+from ejecta.mission.providers import get_providers
+
+PHASES = ("particle", "detect", "schedule", "track", "intercept", "terminal", "return")
+
+
+def serial(n: int, seed: int) -> dict:
+    scen = load_scenario(**{"campaign.seed": seed})
+    t0 = time.perf_counter()
+    get_providers(scen)
+    # warm-up until some attempt has flown every phase (numba caches, shape table, nav kernels)
+    for i in range(10_000, 10_060):
+        if np.isfinite(run_attempt(scen, i)["t_docked_s"]):
+            break
+    warm = time.perf_counter() - t0
+    rows = []
+    t0 = time.perf_counter()
+    for i in range(n):
+        rows.append(run_attempt(scen, i))
+    dt = time.perf_counter() - t0
+    where = {p: float(np.mean([r[f"wall_{p}_s"] for r in rows])) for p in PHASES}
+    return {
+        "attempts": n,
+        "wall_s": dt,
+        "attempts_per_s": n / dt,
+        "warmup_s": warm,
+        "mean_phase_s": where,
+        "success_rate": float(np.mean([r["success"] for r in rows])),
+    }
+
+
+def campaign(n: int, workers: int, seed: int, batch: int) -> dict:
+    scen = load_scenario(
+        **{"campaign.events": n, "campaign.seed": seed, "campaign.batch_size": batch}
+    )
+    out = Path(tempfile.mkdtemp(prefix=f"bench_mission_{workers}_"))
+    stamps: list[float] = []
+    t0 = time.perf_counter()
+    run_campaign(
+        scen, out, workers=workers, on_batch=lambda b, c: stamps.append(time.perf_counter())
+    )
+    total = time.perf_counter() - t0
+    df = load_attempts(out)
+    shutil.rmtree(out, ignore_errors=True)
+    # steady state: from the completion of the workers' first batches to the last batch
+    k = min(workers, len(stamps) - 1)
+    steady_attempts = (len(stamps) - k) * batch
+    steady_s = stamps[-1] - stamps[k - 1] if k >= 1 else total
+    return {
+        "workers": workers,
+        "attempts": len(df),
+        "total_wall_s": total,
+        "startup_and_first_batches_s": stamps[k - 1] - t0 if k >= 1 else 0.0,
+        "steady_attempts_per_s": steady_attempts / steady_s if steady_s > 0 else float("nan"),
+    }
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--quick", action="store_true", help="short run")
+    ap.add_argument("--seed", type=int, default=2026)
+    args = ap.parse_args()
+    n_serial = 20 if args.quick else 80
+    n_camp, batch = (24, 2) if args.quick else (96, 4)
+
+    s = serial(n_serial, args.seed)
+    print(
+        f"serial, one core: {s['attempts_per_s']:.2f} attempts/s "
+        f"(target >= 1.00; ratio {s['attempts_per_s']:.2f}x), warm-up {s['warmup_s']:.1f} s, "
+        f"success rate {100 * s['success_rate']:.0f}% over {s['attempts']}"
+    )
+    tot = sum(s["mean_phase_s"].values())
+    print("where the time goes (mean per attempt):")
+    for p, v in sorted(s["mean_phase_s"].items(), key=lambda kv: -kv[1]):
+        print(f"  {p:10s} {1000 * v:8.1f} ms  {100 * v / tot:5.1f}%")
+
+    c1 = campaign(n_camp, 1, args.seed, batch)
+    c2 = campaign(n_camp, 2, args.seed, batch)
+    ratio = c2["steady_attempts_per_s"] / c1["steady_attempts_per_s"]
+    print(
+        f"dask 1 worker : {c1['steady_attempts_per_s']:.2f} attempts/s steady "
+        f"(total {c1['total_wall_s']:.1f} s incl. {c1['startup_and_first_batches_s']:.1f} s "
+        "start-up + first batch)"
+    )
+    print(
+        f"dask 2 workers: {c2['steady_attempts_per_s']:.2f} attempts/s steady "
+        f"(total {c2['total_wall_s']:.1f} s incl. {c2['startup_and_first_batches_s']:.1f} s)"
+    )
+    print(f"2 vs 1 workers: {ratio:.2f}x (target >= 1.7x)")
+    out = Path("results/bench")
+    out.mkdir(parents=True, exist_ok=True)
+    result = {
+        "serial": s,
+        "dask_1": c1,
+        "dask_2": c2,
+        "ratio_2_vs_1": ratio,
+        "target_attempts_per_s_per_core": 1.0,
+        "target_ratio": 1.7,
+        "quick": args.quick,
+    }
+    (out / "mission.json").write_text(json.dumps(result, indent=2))
+    print(f"-> {out / 'mission.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
