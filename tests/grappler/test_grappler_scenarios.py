@@ -36,7 +36,7 @@ def test_capture_scenario_runs(path, tmp_path):
 def test_envelope_scenario_runs_small(path, tmp_path):
     cfg = load_toml(path, EnvelopeConfig, section="grapple_envelope")
     assert len(cfg.offsets) >= 2
-    # Small size: two far-off-axis points, one strategy, in process.
+    # Small size: one far-off-axis offset and spin, one strategy, in process.
     res = CliRunner().invoke(
         app,
         [
@@ -57,5 +57,8 @@ def test_envelope_scenario_runs_small(path, tmp_path):
     )
     assert res.exit_code == 0, res.output
     df = read_table(tmp_path / "envelope.parquet")
-    assert len(df) == 1 and not df.captured.any()
+    n_designs = len(cfg.n_arms) * len(cfg.n_links) * len(cfg.speeds) * len(cfg.shapes)
+    n_states = len(cfg.diameters) * len(cfg.rel_speeds) * len(cfg.tilts) * cfg.repeats
+    assert len(df) == n_designs * n_states
+    assert not df.captured.any()
     assert (tmp_path / "success_map_naive.png").is_file()

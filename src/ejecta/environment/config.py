@@ -253,7 +253,7 @@ class EnvironmentScenario(StrictModel):
     launch: dict[str, Any] = Field(default_factory=dict)
     dynamics: DynamicsConfig | None = None
     sun: SunConfig = SunConfig()
-    observation: ObservationConfig = ObservationConfig()
+    observation: ObservationConfig | None = None
     workers: int = Field(default=1, ge=1, le=1024)
     scheduler: str | None = None
     chunk_size: int = Field(default=64, ge=1)

@@ -36,6 +36,7 @@ import pandas as pd
 
 from ejecta.dynamics import propagate_batch
 from ejecta.environment.config import (
+    CameraConfig,
     DynamicsConfig,
     EnvironmentScenario,
     LaunchModel,
@@ -50,6 +51,7 @@ from ejecta.environment.presets import get_preset
 __all__ = [
     "OUTCOMES",
     "default_dynamics",
+    "default_observation",
     "run_scenario",
     "sample_trajectories",
     "classify_outcomes",
@@ -316,7 +318,8 @@ def run_population(
         :func:`default_dynamics`).
     sun : SunConfig, optional
     observation : ObservationConfig, optional
-        Default ``ObservationConfig()``; pass ``ObservationConfig(enabled=False)`` to skip.
+        Default :func:`default_observation` of the preset; pass
+        ``ObservationConfig(enabled=False)`` to skip.
     launch_overrides : dict, optional
         Keys merged onto the preset (scenario ``[environment.launch]``).
     workers, scheduler :
@@ -337,7 +340,7 @@ def run_population(
     model = resolve_launch_model(preset, launch_overrides)
     dyn = dynamics or default_dynamics(model.name)
     sun = sun or SunConfig()
-    obs = observation or ObservationConfig()
+    obs = observation or default_observation(model.name)
     if chunk_size < 1:
         raise ValueError(f"chunk_size must be >= 1, got {chunk_size}")
     spec = _body_spec(body)
@@ -390,6 +393,15 @@ def default_dynamics(preset_name: str) -> DynamicsConfig:
     return DynamicsConfig()
 
 
+def default_observation(preset_name: str) -> ObservationConfig:
+    """Default observation model per preset. ``literature`` requires 2 h of track (24
+    five-minute frames), the selection that turns the launched population into a sample like
+    Chesley et al. (2020)'s 313 fitted trajectories; ``paper`` requires 3 frames."""
+    if preset_name == "literature":
+        return ObservationConfig(camera=CameraConfig(min_track_frames=24))
+    return ObservationConfig()
+
+
 def run_scenario(
     scenario: EnvironmentScenario,
     progress: Callable[[int, int], None] | None = None,
@@ -408,7 +420,7 @@ def run_scenario(
         body=body,
         dynamics=dyn,
         sun=sc.sun,
-        observation=sc.observation,
+        observation=sc.observation or default_observation(sc.preset),
         workers=sc.workers,
         scheduler=sc.scheduler,
         chunk_size=sc.chunk_size,

@@ -21,14 +21,29 @@
     exactly. That is the *tracked* sample's distribution, taken here as the launched one (the
     launched population is surely richer in small particles, which observation misses).
     The burst law (Zipf, P(n) ~ n^-2 up to 200) and the event rate (7 per day, ~26 particles
-    per day, the paper's rate) are this toolkit's assumptions. The speed law is calibrated
-    against Chesley's outcome split (see ``docs`` of the environment issue and the report).
+    per day, the paper's rate) are this toolkit's assumptions.
+
+    Calibration (this toolkit's, against Chesley et al. 2020). Chesley's 65 / 20 / 15 % split and
+    ~6 h median lifetime describe the 313 particles *tracked* well enough for orbit fits, a sample
+    that favours long-lived particles. With gravity (the fast polyhedral field) + spin + solar
+    radiation pressure, no launch law gives 20 % multi-orbit particles among the *launched*
+    ones (a sweep over speed laws, cone widths and sizes gave 0.4-3.3 %): orbiters are the
+    particles launched at low elevation with inertial speeds of 17-19 cm/s, just under escape,
+    whose periapsis the irregular field lifts off the surface after the first pass; SRP on
+    these cm-sized particles (a few 1e-7 m/s^2, <1 % of gravity) changes the split by a few
+    per cent only. What reproduces Chesley is the combination of (1) launch directions
+    isotropic over the local hemisphere (cone 90 deg), (2) launch speeds concentrated at
+    10-20 cm/s (log-normal, median 13 cm/s, sigma 0.35, truncated to the published
+    0.07-3.3 m/s range) and (3) the selection of the tracked sample, modelled by
+    :func:`default_observation`: detection in >= 24 consecutive 5-min frames (2 h of track).
+    The launched population is then ~68 % re-impact / ~3 % orbit / ~29 % escape (median life
+    ~3 h); the tracked sample ~66 / 18 / 16 % with a ~7 h median lifetime.
 """
 
 from __future__ import annotations
 
 from ejecta.environment.config import LaunchModel
-from ejecta.environment.distributions import Bands, Fixed, PowerLaw, Uniform
+from ejecta.environment.distributions import Bands, Fixed, LogNormal, PowerLaw, Uniform
 
 __all__ = ["PRESETS", "get_preset"]
 
@@ -61,8 +76,9 @@ _LITERATURE = LaunchModel(
         area_weighted=True,
     ),
     local_solar_time_h=Uniform(low=12.0 + 44.0 / 60.0, high=19.0),
-    speed_m_s=PowerLaw(low=0.07, high=3.3, index=3.2),
-    cone_half_angle_deg=45.0,
+    # calibrated against Chesley et al. 2020's tracked sample (module docstring)
+    speed_m_s=LogNormal(median=0.13, sigma=0.35, low=0.07, high=3.3),
+    cone_half_angle_deg=90.0,
     cone_law="uniform",
     diameter_m=PowerLaw(low=0.0022, high=0.061, index=1.342),
     particle_density_kg_m3=2000.0,

@@ -31,8 +31,14 @@ from ejecta.mission.providers import get_providers
 from ejecta.results import MANIFEST_NAME, read_manifest, write_manifest, write_table
 
 ATTEMPTS_NAME = "attempts.parquet"
-_INT_COLS = {"attempt", "daughter", "failed_thruster", "n_replans", "n_lambert_surrogate",
-             "n_lambert_exact"}
+_INT_COLS = {
+    "attempt",
+    "daughter",
+    "failed_thruster",
+    "n_replans",
+    "n_lambert_surrogate",
+    "n_lambert_exact",
+}
 _STR_COLS = {"failure_reason", "failure_detail", "preset", "particle_fate"}
 
 

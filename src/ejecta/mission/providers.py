@@ -494,16 +494,34 @@ class Providers:
             return np.array([1.0, 0.0, 0.0]), 1.0
         if failed not in self._best_dir:
             plan_fn, layout = self._thrusters
-            cube = np.array([(i, j, k) for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)
-                             if (i, j, k) != (0, 0, 0)], dtype=float)
-            cand = np.vstack((-np.asarray(layout.directions, dtype=float),
-                              np.asarray(layout.directions, dtype=float), cube))
+            cube = np.array(
+                [
+                    (i, j, k)
+                    for i in (-1, 0, 1)
+                    for j in (-1, 0, 1)
+                    for k in (-1, 0, 1)
+                    if (i, j, k) != (0, 0, 0)
+                ],
+                dtype=float,
+            )
+            cand = np.vstack(
+                (
+                    -np.asarray(layout.directions, dtype=float),
+                    np.asarray(layout.directions, dtype=float),
+                    cube,
+                )
+            )
             cand /= np.linalg.norm(cand, axis=1, keepdims=True)
             best = (cand[0], 0.0)
             for d in cand:
-                plan = plan_fn(layout, 0.01 * d, 1.0, self.scenario.terminal.isp_s,
-                               allocator=self.scenario.terminal.allocator,
-                               failed=None if failed < 0 else failed)
+                plan = plan_fn(
+                    layout,
+                    0.01 * d,
+                    1.0,
+                    self.scenario.terminal.isp_s,
+                    allocator=self.scenario.terminal.allocator,
+                    failed=None if failed < 0 else failed,
+                )
                 if plan.feasible and plan.efficiency > best[1]:
                     best = (d.copy(), float(plan.efficiency))
             self._best_dir[failed] = best

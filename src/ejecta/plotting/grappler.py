@@ -1,13 +1,14 @@
 """Figures of the grappler room: success maps, capture sequences, time histories, animation.
 
-Images of the sequence use MuJoCo's offscreen renderer when an OpenGL backend works (EGL or
-OSMesa, chosen with ``MUJOCO_GL``); on a headless machine without one they fall back to a
+Images of the sequence use MuJoCo's offscreen renderer when an OpenGL backend works (a
+display, or ``MUJOCO_GL=egl`` / ``osmesa``); on a headless machine without one they fall back to a
 matplotlib 3D drawing of the same MuJoCo state (links as capsule axes, the rock as its hull
 points or ellipsoid, the bus face as a square), in the bus frame.
 """
 
 from __future__ import annotations
 
+import os
 import warnings
 from pathlib import Path
 from typing import Any
@@ -21,6 +22,9 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
+
+#: Whether MuJoCo's offscreen renderer worked in this process (None: not tried yet).
+_GL_OK: bool | None = None
 
 STATE_NAMES = ("approach", "deploy", "close", "hold", "check", "captured", "failed")
 
@@ -151,11 +155,20 @@ def sequence_figure(gm: Any, log: dict[str, np.ndarray], n_frames: int = 6) -> F
 
 def render_frames(gm: Any, log: dict[str, np.ndarray], n_frames: int = 6) -> list[np.ndarray]:
     """RGB images of the sequence from MuJoCo's offscreen renderer; [] if no GL backend works."""
+    global _GL_OK
+    if _GL_OK is False or not (
+        os.environ.get("MUJOCO_GL", "").lower() in ("egl", "osmesa") or os.environ.get("DISPLAY")
+    ):
+        # Headless without an explicit EGL/OSMesa backend: GLFW cannot open a context, and a
+        # second failed attempt in the same process aborts it, so do not try.
+        return []
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # GLFW/EGL complain loudly when no display exists
             renderer = mujoco.Renderer(gm.model, 360, 480)
+        _GL_OK = True
     except Exception:  # noqa: BLE001 - any GL failure means: no renderer here
+        _GL_OK = False
         return []
     frames = []
     try:
