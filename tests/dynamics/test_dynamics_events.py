@@ -268,3 +268,25 @@ def test_step_budget_exhaustion_warns(sphere_body):
     assert res.status[0] == Status.MAX_STEPS
     assert res.n_steps[0] == 3
     assert res.t_end[0] < 86400.0
+
+
+def test_radial_drop_on_real_v20_shape(v20_obj_path):
+    """On the real 12,288-facet v20 Bennu (point-mass field, spinning): facet and time exact."""
+    from ejecta.body import Body
+
+    body = Body.from_obj(v20_obj_path, units="km", density=1190.0)
+    rng = np.random.default_rng(20)
+    u = rng.normal(size=(4, 3))
+    u /= np.linalg.norm(u, axis=1)[:, None]
+    r0 = 500.0
+    res = propagate_batch(body, u * r0, np.zeros((4, 3)), 1e6, gravity="point_mass")
+    verts = np.asarray(body.shape.vertices, float)
+    faces = np.asarray(body.shape.faces, np.int64)
+    for i in range(4):
+        th = body.spin_rate * res.t_end[i] + 0.5 * body.spin_accel * res.t_end[i] ** 2
+        c, s = np.cos(th), np.sin(th)
+        u_b = np.array([c * u[i, 0] + s * u[i, 1], -s * u[i, 0] + c * u[i, 1], u[i, 2]])
+        k, rho = _ray_facet(verts, faces, u_b)
+        assert res.outcome[i] == Outcome.IMPACT
+        assert res.impact_facet[i] == k
+        assert res.t_end[i] == pytest.approx(_radial_fall_time(body.mu, r0, rho), rel=1e-8)

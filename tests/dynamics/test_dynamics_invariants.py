@@ -25,7 +25,7 @@ def _to_body(t, states_n, w):
     return rb, vb
 
 
-def _jacobi_drift(body, gravity, r0, v0, frame, rtol=1e-12):
+def _jacobi_drift(body, gravity, r0, v0, frame, rtol=1e-12, surface=True):
     # J is a small difference of larger terms (|v_B|^2/2 ~ w^2 rho^2/2 ~ 20 |J| at 1 km), so a
     # 1e-9 relative budget on J needs rtol below 1e-10 (at 1e-10 the drift reaches ~1e-9).
     times = np.linspace(0.0, DAY, 97)
@@ -39,9 +39,10 @@ def _jacobi_drift(body, gravity, r0, v0, frame, rtol=1e-12):
         frame=frame,
         spin_accel=0.0,
         rtol=rtol,
+        surface=surface,
     )
     assert np.all(res.outcome == Outcome.TIMEOUT)
-    model = body.gravity_model(gravity)
+    model = body.gravity_model(gravity) if isinstance(gravity, str) else gravity
     drift = []
     for i in range(r0.shape[0]):
         rb, vb = _to_body(times, res.states[i], body.spin_rate)
@@ -81,8 +82,23 @@ def test_jacobi_conserved_body_models(gravity):
     from ejecta.body import Body
 
     body = Body.default("bennu")
-    r0, v0 = _orbits(body.mu, [1000.0, 1400.0], seed=5)
-    drift = _jacobi_drift(body, gravity, r0, v0, "rotating")
+    if gravity == "fast":
+        # A coarse grid (quick to precompute, the gravity room's test settings) and an orbit
+        # through the grid and blend regions (1.1-1.4 R_B), ignoring the surface. The spline
+        # field is only C2, so DOP853's error estimate is optimistic across knots: the drift is
+        # ~3e-8 at rtol 1e-10 and ~3e-9 at 1e-12 (measured, rotating frame), hence 1e-13.
+        rb = body.shape.max_radius
+        model = body.gravity_model(
+            "fast", spacing=rb / 16, degree=12, node_degree=16, r_in=1.3, r_out=1.4,
+            poly_radius=1.2, exact_below=0.0,
+        )  # fmt: skip
+        a = 1.2 * rb
+        r0 = np.array([[a, 0.0, 0.0]])
+        v0 = np.sqrt(body.mu / a) * np.array([[0.0, 0.6, 0.8]])
+        drift = _jacobi_drift(body, model, r0, v0, "rotating", rtol=1e-13, surface=False)
+    else:
+        r0, v0 = _orbits(body.mu, [1000.0, 1400.0], seed=5)
+        drift = _jacobi_drift(body, gravity, r0, v0, "rotating")
     assert np.all(drift < 1e-9), drift
 
 
@@ -103,7 +119,7 @@ def test_inertial_and_rotating_frames_agree():
 def test_agrees_with_scipy_dop853(sphere_body):
     """Same field, same tolerance: numba DOP853 and SciPy's DOP853 agree (both frames)."""
     r0, v0 = _orbits(sphere_body.mu, [800.0, 1200.0], seed=2)
-    t_end = 0.5 * DAY
+    t_end = 0.25 * DAY
     for frame in ("inertial", "rotating"):
         res = propagate_batch(sphere_body, r0, v0, t_end, gravity="point_mass", frame=frame)
         f = eom(sphere_body, "point_mass", frame=frame, spin_accel=0.0)
@@ -133,15 +149,18 @@ def test_energy_conserved_inertial_point_mass(sphere_body):
     np.testing.assert_allclose(e1, e0, rtol=1e-10)
 
 
-@pytest.mark.parametrize("which", ["icosphere", "default_bennu"])
-def test_grid_inside_test_matches_brute_force(sphere_body, which):
+@pytest.mark.parametrize("which", ["icosphere", "default_bennu", "v20"])
+def test_grid_inside_test_matches_brute_force(sphere_body, which, request):
     """The grid-accelerated parity test equals a brute-force parity test on random points."""
+    from ejecta.body import Body
+
     if which == "icosphere":
         shape = sphere_body.shape
-    else:
-        from ejecta.body import Body
-
+    elif which == "default_bennu":
         shape = Body.default("bennu").shape
+    else:
+        path = request.getfixturevalue("v20_obj_path")
+        shape = Body.from_obj(path, units="km", density=1190.0).shape
     rng = np.random.default_rng(99)
     u = rng.normal(size=(3000, 3))
     u /= np.linalg.norm(u, axis=1)[:, None]

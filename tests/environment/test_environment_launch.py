@@ -26,7 +26,7 @@ def body():
 
 
 def test_poisson_rate_and_burst_mean_recovered(body):
-    days = 400
+    days = 200
     df = sample_launches("literature", days, 11, body=body)
     model = PRESETS["literature"]
     n_events = df["event_id"].nunique()

@@ -70,6 +70,8 @@ def test_field_is_conservative(body, fast):
     u = rng.normal(size=(40, 3))
     u /= np.linalg.norm(u, axis=1)[:, None]
     p = u * rng.uniform(1.05, 1.6, 40)[:, None] * body.shape.max_radius
+    # ... and through the exact -> grid hand-over layer (4 to 8 m above the surface here).
+    p = np.vstack([p, _surface_offsets(body, rng, 40, 4.5), _surface_offsets(body, rng, 40, 7.0)])
     h = 1e-3
     fd = np.stack(
         [(fast.potential(p + h * e) - fast.potential(p - h * e)) / (2 * h) for e in np.eye(3)],
@@ -77,6 +79,17 @@ def test_field_is_conservative(body, fast):
     )
     a = fast.acceleration(p)
     np.testing.assert_allclose(a, fd, rtol=1e-5, atol=1e-6 * np.abs(a).max())
+
+
+def test_hand_over_is_continuous(body, fast):
+    rng = np.random.default_rng(34)
+    lat = np.degrees(np.arcsin(rng.uniform(-1, 1, 50)))
+    r, _, n = body.surface_point(lat, rng.uniform(-180, 180, 50))
+    for alt in (4.0, 8.0):  # both ends of the blend zone (exact_below = 8 m)
+        a_lo = fast.acceleration(r + (alt - 1e-6) * n)
+        a_hi = fast.acceleration(r + (alt + 1e-6) * n)
+        jump = np.linalg.norm(a_hi - a_lo, axis=1) / np.linalg.norm(a_lo, axis=1)
+        assert jump.max() < 1e-6
 
 
 def test_cache_round_trip(body, fast, cache, monkeypatch):
@@ -92,7 +105,7 @@ def test_cache_round_trip(body, fast, cache, monkeypatch):
     assert cache_key(body.shape, 1.01 * body.density, fast.options) != key
 
 
-@njit
+@njit(cache=True)
 def _kernel_loop(kernel, data, pts):
     out = np.empty_like(pts)
     for i in range(pts.shape[0]):

@@ -125,7 +125,9 @@ def test_best_transfer_reaches_the_target(prov, scen):
         assert np.linalg.norm(r2 - target[:3]) < 1e-3 * np.linalg.norm(target[:3])
         np.testing.assert_allclose(v2, res["v2"], atol=1e-6)
         cost = np.linalg.norm(res["v1"] - craft[3:]) + np.linalg.norm(target[3:] - res["v2"])
-        assert cost == pytest.approx(res["cost"], rel=1e-9)
+        # the cost is propellant-equivalent: physical Delta-v / the layout's best efficiency
+        assert cost * prov.dv_factor() == pytest.approx(res["cost"], rel=1e-9)
+        cost = res["cost"]
         assert (res["status"] == "ok") == (cost <= scen.guidance.dv_budget_m_s)
         assert res["t_arr"] <= tr.t_end - 300.0 + 1e-6
     assert found > 0
@@ -193,8 +195,12 @@ def test_terminal_ideal_accounting(prov, scen):
     dv_rel = particle[3:] - arrival[3:]
     pair = (particle[:3] - arrival[:3]) / 120.0
     expect = np.linalg.norm(dv_rel + pair) + np.linalg.norm(pair)
-    assert term.dv >= expect - 1e-12
+    assert term.dv >= expect - 1e-12  # allocation losses only add
     assert term.propellant_kg > 0
+    # with the matching burn along the best axis, its cost is |dv| / best efficiency
+    _, eta = prov.best_attitude(-1)
+    assert 0 < eta <= 1
+    assert term.dv >= np.linalg.norm(dv_rel + pair) / eta - 1e-9
 
 
 def test_return_and_dock_from_near_the_mothership(prov, scen):

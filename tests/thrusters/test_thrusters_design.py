@@ -78,3 +78,28 @@ def test_unseeded_search_beats_issue_targets(n, target, cap):
     assert res.feasible and res.first_feasible_s is not None
     assert res.radius > target
     assert check(res.layout, lp_details=False)["fault_tolerant"]
+
+
+def test_cubesat_box_design_respects_faces_and_plume():
+    box = (0.1, 0.1, 0.2)
+    res = design_layout(
+        9,
+        seed=2,
+        restarts=1,
+        candidates=1,
+        pop_size=40,
+        max_gen=60,
+        extra_gen=2,
+        slp_iter=10,
+        box_size=box,
+        radius=0.1,
+    )
+    lay = res.layout
+    assert lay.bus == "box"
+    half = 0.5 * np.array(box)
+    # Every thruster sits on a face of the box ...
+    np.testing.assert_allclose(np.max(np.abs(lay.positions) / half, axis=1), 1.0, atol=1e-12)
+    # ... and its exhaust clears that face.
+    assert np.all(lay.plume_ok())
+    rep = check(lay, lp_details=False)
+    assert rep["worst_failure_radius"] == pytest.approx(res.radius, abs=1e-10)

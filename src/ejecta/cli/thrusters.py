@@ -88,6 +88,9 @@ def design_cmd(
     scenario: Path | None = typer.Option(
         None, "--scenario", help="Take the options from the [thrusters.design] table of a TOML."
     ),
+    box: str | None = typer.Option(
+        None, "--box", help="CubeSat box bus edges 'x,y,z' [m] instead of the sphere."
+    ),
     figure: Path | None = typer.Option(None, "--figure", help="Also save a 3D figure (PNG)."),
     as_json: bool = typer.Option(False, "--json", help="Print the result as JSON."),
 ) -> None:
@@ -109,6 +112,14 @@ def design_cmd(
         pop_size, slp_iter, time_s = d.pop_size, d.slp_iter, d.time_s or time_s
     if objective not in ("worst_failure", "nominal"):
         raise typer.BadParameter("must be worst_failure or nominal", param_hint="--objective")
+    box_size = None
+    if box is not None:
+        try:
+            box_size = tuple(float(v) for v in box.split(","))
+        except ValueError:
+            raise typer.BadParameter("three comma-separated lengths", param_hint="--box") from None
+        if len(box_size) != 3 or min(box_size) <= 0:
+            raise typer.BadParameter("three lengths > 0 m", param_hint="--box")
     res = design_layout(
         n,
         seed,
@@ -121,6 +132,7 @@ def design_cmd(
         max_gen=max_gen,
         slp_iter=slp_iter,
         pop_size=pop_size,
+        box_size=box_size,
     )
     rep = check(res.layout, lp_details=False)
     metrics = {

@@ -15,7 +15,10 @@ quintic smoothstep s(r) and the acceleration is the gradient of the blend
 Optionally, points closer than ``exact_below`` to the surface are evaluated with the exact
 polyhedron instead (:mod:`ejecta.core.polyhedron`), trading speed for exactness in the thin layer
 where facet-scale structure limits the interpolation: cells near the surface carry a list of the
-facets that can be that close (CSR arrays), and the point's distance to them decides.
+facets that can be that close (CSR arrays), and the point's distance d to them decides. Between
+``BLEND_START * exact_below`` and ``exact_below`` the two potentials are blended with a quintic
+step s(d) and the acceleration is the gradient of the blend (using grad d = (r - q)/d, q the
+nearest surface point), so the field stays continuous and conservative through the hand-over.
 
 Kernel data: ``(coef, lo, inv_h, r_in, r_out, mu, rref, C, S, r_brill, tol, cell_ptr,
 cell_start, cell_facets, exact_below^2, *pdata)`` with coef (nx, ny, nz) B-spline coefficients,
@@ -31,6 +34,9 @@ import numpy as np
 from numba import njit, prange
 
 from ejecta.core import polyhedron as _poly
+
+#: The exact -> grid hand-over starts at this fraction of exact_below from the surface.
+BLEND_START = 0.5
 
 
 @njit(cache=True, fastmath=True, inline="always")
@@ -160,45 +166,53 @@ def _degree_for(r: float, r_brill: float, tol: float, nmax: int) -> int:
     return min(n, nmax)
 
 
-@njit(cache=True)
-def _tri_closest(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> float:
-    """Squared distance from p to triangle abc (Ericson 2005, Real-Time Collision Detection)."""
-    ab = b - a
-    ac = c - a
-    ap = p - a
-    d1 = ab @ ap
-    d2 = ac @ ap
+@njit(cache=True, fastmath=True)
+def _tri_closest_point(r: np.ndarray, verts: np.ndarray, faces: np.ndarray, f: int) -> tuple:
+    """Closest point (qx, qy, qz) of facet f to r and the squared distance, with scalars only.
+
+    Ericson 2005, "Real-Time Collision Detection", sec. 5.1.5 (Voronoi regions of a triangle).
+    """
+    i0 = faces[f, 0]
+    i1 = faces[f, 1]
+    i2 = faces[f, 2]
+    ax, ay, az = verts[i0, 0], verts[i0, 1], verts[i0, 2]
+    abx, aby, abz = verts[i1, 0] - ax, verts[i1, 1] - ay, verts[i1, 2] - az
+    acx, acy, acz = verts[i2, 0] - ax, verts[i2, 1] - ay, verts[i2, 2] - az
+    apx, apy, apz = r[0] - ax, r[1] - ay, r[2] - az
+    d1 = abx * apx + aby * apy + abz * apz
+    d2 = acx * apx + acy * apy + acz * apz
+    # parameters (v, w) of q = a + v ab + w ac
     if d1 <= 0.0 and d2 <= 0.0:
-        q = a
+        v, w = 0.0, 0.0
     else:
-        bp = p - b
-        d3 = ab @ bp
-        d4 = ac @ bp
+        bpx, bpy, bpz = apx - abx, apy - aby, apz - abz
+        d3 = abx * bpx + aby * bpy + abz * bpz
+        d4 = acx * bpx + acy * bpy + acz * bpz
+        vc = d1 * d4 - d3 * d2
+        cpx, cpy, cpz = apx - acx, apy - acy, apz - acz
+        d5 = abx * cpx + aby * cpy + abz * cpz
+        d6 = acx * cpx + acy * cpy + acz * cpz
+        vb = d5 * d2 - d1 * d6
+        va = d3 * d6 - d5 * d4
         if d3 >= 0.0 and d4 <= d3:
-            q = b
+            v, w = 1.0, 0.0
+        elif vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
+            v, w = d1 / (d1 - d3), 0.0
+        elif d6 >= 0.0 and d5 <= d6:
+            v, w = 0.0, 1.0
+        elif vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
+            v, w = 0.0, d2 / (d2 - d6)
+        elif va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
+            w = (d4 - d3) / ((d4 - d3) + (d5 - d6))
+            v = 1.0 - w
         else:
-            vc = d1 * d4 - d3 * d2
-            if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
-                q = a + (d1 / (d1 - d3)) * ab
-            else:
-                cp = p - c
-                d5 = ab @ cp
-                d6 = ac @ cp
-                if d6 >= 0.0 and d5 <= d6:
-                    q = c
-                else:
-                    vb = d5 * d2 - d1 * d6
-                    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
-                        q = a + (d2 / (d2 - d6)) * ac
-                    else:
-                        va = d3 * d6 - d5 * d4
-                        if va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
-                            q = b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b)
-                        else:
-                            den = 1.0 / (va + vb + vc)
-                            q = a + ab * (vb * den) + ac * (vc * den)
-    d = p - q
-    return d @ d
+            den = 1.0 / (va + vb + vc)
+            v, w = vb * den, vc * den
+    qx = ax + v * abx + w * acx
+    qy = ay + v * aby + w * acy
+    qz = az + v * abz + w * acz
+    dx, dy, dz = r[0] - qx, r[1] - qy, r[2] - qz
+    return dx * dx + dy * dy + dz * dz, qx, qy, qz
 
 
 @njit(cache=True, fastmath=True)
@@ -216,20 +230,33 @@ def accel_potential_at(r: np.ndarray, data: tuple, out: np.ndarray) -> float:
             if c >= 0:
                 verts = data[16]
                 faces = data[17]
+                best = np.inf
+                qx = qy = qz = 0.0
                 for q in range(cell_start[c], cell_start[c + 1]):
-                    f = cell_facets[q]
-                    d2 = _tri_closest(r, verts[faces[f, 0]], verts[faces[f, 1]], verts[faces[f, 2]])
-                    if d2 < exact_d2:
-                        pdata = (
-                            data[15],
-                            data[16],
-                            data[17],
-                            data[18],
-                            data[19],
-                            data[20],
-                            data[21],
-                        )
+                    d2, px, py, pz = _tri_closest_point(r, verts, faces, cell_facets[q])
+                    if d2 < best:
+                        best, qx, qy, qz = d2, px, py, pz
+                if best < exact_d2:
+                    pdata = (data[15], data[16], data[17], data[18], data[19], data[20], data[21])
+                    d = math.sqrt(best)
+                    d_lo = BLEND_START * math.sqrt(exact_d2)
+                    if d <= d_lo:
                         return _poly.accel_potential_at(r, pdata, out)
+                    # Smooth hand-over exact -> grid across [d_lo, exact_below]: blend the
+                    # potentials with a quintic step in the distance d to the surface and take
+                    # the gradient of the blend, so the field stays conservative and continuous.
+                    ae = np.empty(3)
+                    ue = _poly.accel_potential_at(r, pdata, ae)
+                    ug = _spline_eval(r, coef, lo, inv_h, out)
+                    width = math.sqrt(exact_d2) - d_lo
+                    x = (d - d_lo) / width
+                    s = x * x * x * (10.0 - 15.0 * x + 6.0 * x * x)
+                    ds = 30.0 * x * x * (1.0 - x) * (1.0 - x) / width
+                    k = (ug - ue) * ds / d
+                    out[0] = s * out[0] + (1.0 - s) * ae[0] + k * (r[0] - qx)
+                    out[1] = s * out[1] + (1.0 - s) * ae[1] + k * (r[1] - qy)
+                    out[2] = s * out[2] + (1.0 - s) * ae[2] + k * (r[2] - qz)
+                    return s * ug + (1.0 - s) * ue
         return _spline_eval(r, coef, lo, inv_h, out)
     nmax = _degree_for(rr, r_brill, tol, cc.shape[0] - 1)
     if rr >= r_out:
@@ -297,9 +324,7 @@ def nearest_facets(
     for k in prange(p.shape[0]):
         for j in range(cand.shape[1]):
             f = cand[k, j]
-            dist[k, j] = math.sqrt(
-                _tri_closest(p[k], verts[faces[f, 0]], verts[faces[f, 1]], verts[faces[f, 2]])
-            )
+            dist[k, j] = math.sqrt(_tri_closest_point(p[k], verts, faces, f)[0])
 
 
 @njit(cache=True)

@@ -26,7 +26,7 @@ from numba import njit
 _TWO_PI = 2.0 * math.pi
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def stumpff_cs(z: float) -> tuple[float, float]:
     """Stumpff functions C(z) = c2 and S(z) = c3 (Vallado eq. 2-100/2-101).
 
@@ -51,7 +51,7 @@ def stumpff_cs(z: float) -> tuple[float, float]:
     return (math.cosh(sz) - 1.0) / (-z), (math.sinh(sz) - sz) / (sz * -z)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _kepler_chi(
     mu: float, r0n: float, sigma0: float, alpha: float, dt: float
 ) -> tuple[float, float, float, float, int]:
@@ -115,7 +115,7 @@ def _kepler_chi(
     return chi, c, s, r, -60
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def propagate_kepler_into(
     mu: float, r0: np.ndarray, v0: np.ndarray, dt: float, r_out: np.ndarray, v_out: np.ndarray
 ) -> int:
@@ -162,7 +162,7 @@ def propagate_kepler_into(
     return 0 if it > 0 else 1
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def propagate_kepler(
     mu: float, r0: np.ndarray, v0: np.ndarray, dt: float
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -205,7 +205,7 @@ def propagate_kepler(
     return r, v
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def propagate_kepler_batch(
     mu: float, r0: np.ndarray, v0: np.ndarray, dt: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -65,9 +65,11 @@ _NAN = math.nan
 # Fast-math without nnan/ninf: finiteness checks must survive; reassociation and contraction
 # only perturb the last bits of an iteration that converges to its own tolerance anyway.
 _FM = {"nsz", "arcp", "contract", "afn", "reassoc"}
+# Division by zero must give inf/NaN (caught by the status checks), never a Python exception.
+_EM = "numpy"
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, fastmath=_FM, error_model=_EM)
 def _hyp2f1b(z: float) -> float:
     """Battin's hypergeometric series 2F1(3, 1; 5/2; z) (Izzo 2015, eq. 20), |z| small."""
     sj = 1.0
@@ -81,7 +83,7 @@ def _hyp2f1b(z: float) -> float:
             return sj
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, fastmath=_FM, error_model=_EM)
 def x2tof(x: float, n_revs: int, lam: float) -> float:
     """Non-dimensional time of flight T(x) (Izzo 2015, eqs. 9, 18, 20).
 
@@ -132,7 +134,7 @@ def x2tof(x: float, n_revs: int, lam: float) -> float:
     return (x - lam * z - d / y) / e
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, fastmath=_FM, error_model=_EM)
 def dtdx(x: float, t: float, lam: float) -> tuple[float, float, float]:
     """First three derivatives of T(x) (Izzo 2015, eq. 22)."""
     l2 = lam * lam
@@ -147,7 +149,7 @@ def dtdx(x: float, t: float, lam: float) -> tuple[float, float, float]:
     return d1, d2, d3
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, fastmath=_FM, error_model=_EM)
 def tof_derivs(x: float, n_revs: int, lam: float) -> tuple[float, float, float, float]:
     """T(x) and its first three derivatives in one pass (Izzo 2015, eqs. 18 and 22).
 
@@ -184,7 +186,7 @@ def tof_derivs(x: float, n_revs: int, lam: float) -> tuple[float, float, float, 
     return t, d1, d2, d3
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, fastmath=_FM, error_model=_EM)
 def householder(
     t_target: float, x0: float, n_revs: int, lam: float, eps: float, max_iter: int
 ) -> tuple[float, int]:
@@ -214,7 +216,7 @@ def householder(
     return x, -max_iter
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, fastmath=_FM, error_model=_EM)
 def tmin_multirev(lam: float, n_revs: int) -> tuple[float, float]:
     """x_M and the minimum non-dimensional time T_min of an ``n_revs`` transfer (Halley, sec. 3)."""
     x = 0.0
@@ -235,7 +237,7 @@ def tmin_multirev(lam: float, n_revs: int) -> tuple[float, float]:
     return x, t
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, fastmath=_FM, error_model=_EM)
 def _bisect(
     t_target: float, lo: float, hi: float, n_revs: int, lam: float, decreasing: bool
 ) -> float:
@@ -252,7 +254,7 @@ def _bisect(
     return 0.5 * (lo + hi)
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, fastmath=_FM, error_model=_EM)
 def find_x(t: float, lam: float, n_revs: int, low_path: bool) -> tuple[float, int, int]:
     """Izzo's x for non-dimensional time ``t``: (x, iterations, status).
 
@@ -304,7 +306,7 @@ def find_x(t: float, lam: float, n_revs: int, low_path: bool) -> tuple[float, in
     return x, 200, STATUS_OK if math.isfinite(x) else STATUS_NOT_CONVERGED
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, fastmath=_FM, error_model=_EM)
 def solve_row(
     mu: float,
     x1: float,
@@ -404,7 +406,7 @@ def solve_row(
     )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model=_EM)
 def solve_one(
     mu: float,
     r1: np.ndarray,
@@ -429,7 +431,7 @@ def solve_one(
     return v1, v2, st
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, fastmath=_FM, error_model=_EM)
 def solve_into(
     mu: float, r1: np.ndarray, r2: np.ndarray, tof: float, code: int, out: np.ndarray
 ) -> int:
@@ -456,7 +458,7 @@ def solve_into(
     return st
 
 
-@njit(cache=True, fastmath=_FM)
+@njit(cache=True, fastmath=_FM, error_model=_EM)
 def solve_batch_into(
     mu: float,
     r1: np.ndarray,
@@ -493,7 +495,7 @@ def solve_batch_into(
         status[i] = st
 
 
-@njit(cache=True)
+@njit(cache=True, error_model=_EM)
 def max_revs_row(
     mu: float, r1: np.ndarray, r2: np.ndarray, tof: float, prograde: bool
 ) -> tuple[int, int]:
@@ -521,7 +523,7 @@ def max_revs_row(
     return n_max, STATUS_OK
 
 
-@njit(cache=True)
+@njit(cache=True, error_model=_EM)
 def arc_min_radius_row(
     mu: float, r1: np.ndarray, v1: np.ndarray, tof: float, r2n: float
 ) -> tuple[float, float, bool]:

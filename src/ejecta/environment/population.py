@@ -394,11 +394,12 @@ def default_dynamics(preset_name: str) -> DynamicsConfig:
 
 
 def default_observation(preset_name: str) -> ObservationConfig:
-    """Default observation model per preset. ``literature`` requires 2 h of track (24
-    five-minute frames), the selection that turns the launched population into a sample like
-    Chesley et al. (2020)'s 313 fitted trajectories; ``paper`` requires 3 frames."""
+    """Default observation model per preset. ``literature`` requires 3 h of track (36
+    consecutive five-minute frames), the selection that turns the launched population into a
+    sample like Chesley et al. (2020)'s 313 fitted trajectories (a calibrated assumption: the
+    fits need long arcs); ``paper`` requires 3 frames."""
     if preset_name == "literature":
-        return ObservationConfig(camera=CameraConfig(min_track_frames=24))
+        return ObservationConfig(camera=CameraConfig(min_track_frames=36))
     return ObservationConfig()
 
 

@@ -35,9 +35,12 @@
     isotropic over the local hemisphere (cone 90 deg), (2) launch speeds concentrated at
     10-20 cm/s (log-normal, median 13 cm/s, sigma 0.35, truncated to the published
     0.07-3.3 m/s range) and (3) the selection of the tracked sample, modelled by
-    :func:`default_observation`: detection in >= 24 consecutive 5-min frames (2 h of track).
-    The launched population is then ~68 % re-impact / ~3 % orbit / ~29 % escape (median life
-    ~3 h); the tracked sample ~66 / 18 / 16 % with a ~7 h median lifetime.
+    ``ejecta.environment.population.default_observation``: detection in >= 36 consecutive
+    5-min frames (3 h of track). Over 90 days (2,676 particles, seed 1) the launched population
+    is 71 % re-impact / 2.4 % orbit / 27 % escape (median life 2.6 h); the tracked sample
+    (111 particles) 68 / 21 / 12 % with an 8.2 h median lifetime: the split is within the
+    sampling errors, the lifetime ~2 h longer than Chesley's ~6 h (a 2 h track gives 76 / 13 /
+    11 % and 7.0 h: no single track length matches both).
 """
 
 from __future__ import annotations

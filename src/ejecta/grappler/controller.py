@@ -224,6 +224,7 @@ class CaptureController:
         self.dt = self.n_sub * self.m.opt.timestep
         self.link_geom_set = set(int(g) for g in gm.link_geoms.ravel())
         self._tick = 0
+        self._r_rel: np.ndarray | None = None
         self._f6 = np.zeros(6)
         self.reach = (
             self.cfg.arms.base_radius
@@ -260,8 +261,17 @@ class CaptureController:
         w_rock = r_rock @ d.qvel[gm.rock_dof + 3 : gm.rock_dof + 6]
         v_bus0 = d.qvel[gm.bus_dof : gm.bus_dof + 3]
         # Free-joint linear velocity is that of the body origin (bus face centre), in world axes.
-        v_rel = d.qvel[gm.rock_dof : gm.rock_dof + 3] - v_bus0 - np.cross(w_bus, dx)
-        return r_rel, float(np.linalg.norm(w_rock - w_bus)), float(np.linalg.norm(v_rel))
+        # np.cross costs ~100 us per call from Python; this runs every control step.
+        w_x_dx = np.array(
+            [
+                w_bus[1] * dx[2] - w_bus[2] * dx[1],
+                w_bus[2] * dx[0] - w_bus[0] * dx[2],
+                w_bus[0] * dx[1] - w_bus[1] * dx[0],
+            ]
+        )
+        v_rel = d.qvel[gm.rock_dof : gm.rock_dof + 3] - v_bus0 - w_x_dx
+        dw = w_rock - w_bus
+        return r_rel, math.sqrt(float(dw @ dw)), math.sqrt(float(v_rel @ v_rel))
 
     def rock_contact_forces(self) -> tuple[float, float, bool]:
         """Total and largest normal contact force on the rock [N]; touch/contact consistency.
@@ -386,6 +396,7 @@ class CaptureController:
         d, lg = self.d, self.log
         ftot, fmax, ok = self.rock_contact_forces()
         r_rel, rate, speed = self.relative_state()
+        self._r_rel = r_rel
         lg.t.append(d.time)
         lg.state.append(int(self.state))
         lg.force_total.append(ftot)
@@ -410,5 +421,5 @@ class CaptureController:
 
     def escaped(self) -> bool:
         """True when the rock is beyond the arms' reach (or behind the bus face)."""
-        r_rel, _, _ = self.relative_state()
-        return bool(np.linalg.norm(r_rel) > 1.2 * self.reach or r_rel[2] < -0.01)
+        r_rel = self._r_rel if self._r_rel is not None else self.relative_state()[0]
+        return bool(math.sqrt(float(r_rel @ r_rel)) > 1.2 * self.reach or r_rel[2] < -0.01)

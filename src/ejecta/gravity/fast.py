@@ -48,6 +48,9 @@ from ejecta.shape import Shape
 #: Bump when the precomputation changes, so stale caches are ignored.
 CACHE_VERSION = 1
 
+#: Near-surface cells list the facets within this many grid spacings (the largest exact_below).
+EXACT_REACH = 2.0
+
 
 def cache_dir() -> Path:
     """Directory of precomputed fields: ``$EJECTA_CACHE_DIR`` or ``~/.cache/ejecta``."""
@@ -57,9 +60,9 @@ def cache_dir() -> Path:
 def cache_key(shape: Shape, density: float, options: dict[str, Any]) -> str:
     """Hash of the mesh, density [kg/m^3], grid options and :data:`CACHE_VERSION`.
 
-    ``tol`` only affects evaluation and is left out.
+    ``tol`` and ``exact_below`` only affect evaluation and are left out.
     """
-    opts = {k: v for k, v in options.items() if k != "tol"}
+    opts = {k: v for k, v in options.items() if k not in ("tol", "exact_below")}
     payload = {"mesh": shape.mesh_hash(), "density": float(density), "v": CACHE_VERSION, **opts}
     return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:24]
 
@@ -91,8 +94,10 @@ class FastGravity(GravityModel):
     exact_below : float
         Distance [m]: points closer than this to the surface (inside or out) are evaluated with
         the exact polyhedron (slower there; near-surface cells carry facet lists so the test is
-        exact). Default ``0.6 * spacing``, where the grid error falls below ~1e-3 on the default
-        shape (see tests/gravity/test_gravity_fast.py); 0 puts the grid everywhere.
+        exact). At most ``2 * spacing``; default ``1.25 * spacing`` (9 m for Bennu), above which
+        the grid error is below 1e-3 on both the default and the v20 shape (see
+        benchmarks/bench_gravity.py); 0 puts the grid everywhere. Evaluation-only: changing it
+        does not rebuild the cache.
     use_cache : bool
         Read/write the precomputed grid under :func:`cache_dir` (default True). The key is a
         hash of the mesh, density and all options.
@@ -135,12 +140,15 @@ class FastGravity(GravityModel):
         for nm, d in (("degree", degree), ("node_degree", node_degree)):
             if not (isinstance(d, int) and 2 <= d <= 60):
                 raise ValueError(f"{nm} must be an int in [2, 60], got {d!r}")
-        if not (0 < tol < 1e-2):
-            raise ValueError(f"tol must lie in (0, 1e-2), got {tol!r}")
+        if not (0 < tol <= 0.1):
+            raise ValueError(f"tol must lie in (0, 0.1], got {tol!r}")
         if exact_below is None:
-            exact_below = 0.6 * h
-        if not (math.isfinite(exact_below) and 0.0 <= exact_below <= rb):
-            raise ValueError(f"exact_below must lie in [0, {rb:.1f}] m, got {exact_below!r}")
+            exact_below = 1.25 * h
+        if not (math.isfinite(exact_below) and 0.0 <= exact_below <= EXACT_REACH * h):
+            raise ValueError(
+                f"exact_below must lie in [0, {EXACT_REACH * h:.3g}] m ({EXACT_REACH:g} x spacing),"
+                f" got {exact_below!r}"
+            )
         self.shape = shape
         self.density = rho
         self.mu = G * rho * shape.volume
@@ -154,6 +162,7 @@ class FastGravity(GravityModel):
             "poly_radius": poly_radius,
             "tol": tol,
             "exact_below": float(exact_below),
+            "exact_reach": EXACT_REACH * h,
         }
         self.cache_path = cache_dir() / f"fast_gravity_{cache_key(shape, rho, self.options)}.npz"
         self.precompute_seconds = 0.0
@@ -304,7 +313,7 @@ class FastGravity(GravityModel):
         coef = spline_filter(ug, order=3, mode="mirror")
         csr = (
             self._exact_cells(n, lo, tree)
-            if o["exact_below"] > 0.0
+            if o["exact_reach"] > 0.0
             else (
                 np.full((1, 1, 1), -1, dtype=np.int64),
                 np.zeros(1, dtype=np.int64),
@@ -316,7 +325,7 @@ class FastGravity(GravityModel):
     def _exact_cells(self, n: int, lo: np.ndarray, tree: Any) -> tuple:
         """Per-cell lists of the facets within exact_below of some point of the cell (CSR)."""
         shape, h = self.shape, self.spacing
-        eb = self.options["exact_below"]
+        eb = self.options["exact_reach"]
         half_diag = 0.5 * math.sqrt(3.0) * h
         v, f = shape.vertices, shape.faces
         circ = float(np.max(np.linalg.norm(v[f] - shape.facet_centers[:, None, :], axis=2)))

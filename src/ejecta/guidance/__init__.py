@@ -55,7 +55,7 @@ def load_default_surrogate() -> Surrogate:
 
     One 16-8 network (193 weights) trained by Levenberg-Marquardt on Izzo's reduced problem,
     (lambda, log T) -> log(1 + x), with exact reconstruction of v1, v2 and r_min
-    (:class:`ejecta.guidance.features.IzzoFeatures`): 0.0075 cm/s rms per velocity component on
+    (:class:`ejecta.guidance.features.IzzoFeatures`): 0.0064 cm/s rms per velocity component on
     the test set (the paper's seven networks: 0.9 cm/s claimed). Test metrics are in
     ``.meta["test_metrics"]``; regenerate with ``ejecta guidance train
     scenarios/guidance_default.toml``. ``predict(r1, r2, tof)`` takes (N,3), (N,3), (N,) SI

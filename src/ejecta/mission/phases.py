@@ -576,7 +576,8 @@ def terminal(
     distance in ``t_close`` [s]. It is delivered in the craft's body axes (z along the spin axis)
     by the thruster layout and allocator, with an optional failed thruster: the matching burn
     along the layout's most efficient axis (free attitude), the stop burn in the spin-aligned
-    axes; a burn the remaining thrusters cannot make adds to the relative velocity at contact. Close-range sensing leaves
+    axes; a burn the remaining thrusters cannot make adds to the relative velocity at contact.
+    Close-range sensing leaves
     ``sigma_pos_m`` / ``sigma_vel_m_s`` errors. The contact state handed to the capture model is
     the lateral offset, the closing speed along the grappler axis (commanded approach speed +
     axial velocity error + the rim speed ``spin * d/2 * sin(err)`` that an alignment error

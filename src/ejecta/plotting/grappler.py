@@ -58,15 +58,12 @@ def success_map(
         xs = piv.columns.to_numpy(float)
         ys = piv.index.to_numpy(float)
         xscale = 1000.0 if x == "offset_m" else 1.0
+        # Cells on the grid indices, labelled with the values: sweep grids are rarely uniform.
         im = ax.imshow(
-            piv.to_numpy(float),
-            origin="lower",
-            aspect="auto",
-            vmin=0.0,
-            vmax=1.0,
-            cmap="RdYlGn",
-            extent=_extent(xs * xscale, ys),
+            piv.to_numpy(float), origin="lower", aspect="auto", vmin=0.0, vmax=1.0, cmap="RdYlGn"
         )
+        ax.set_xticks(range(xs.size), [f"{v * xscale:g}" for v in xs])
+        ax.set_yticks(range(ys.size), [f"{v:g}" for v in ys])
         ax.set_xlabel("lateral offset [mm]" if x == "offset_m" else x)
         ax.set_ylabel(y.replace("_", " "))
         if v is not None:
@@ -75,18 +72,6 @@ def success_map(
         fig.colorbar(im, ax=axes[0].tolist(), label="capture fraction")
     fig.suptitle(title)
     return fig
-
-
-def _extent(xs: np.ndarray, ys: np.ndarray) -> tuple[float, float, float, float]:
-    def edges(a: np.ndarray) -> tuple[float, float]:
-        if a.size == 1:
-            return float(a[0]) - 0.5, float(a[0]) + 0.5
-        d = np.diff(a)
-        return float(a[0] - d[0] / 2), float(a[-1] + d[-1] / 2)
-
-    x0, x1 = edges(xs)
-    y0, y1 = edges(ys)
-    return x0, x1, y0, y1
 
 
 def _frame_geometry(gm: Any, d: mujoco.MjData) -> dict[str, np.ndarray]:

@@ -37,12 +37,18 @@ OBJECTIVES = ("worst_failure", "nominal")
 
 
 def decode(
-    genes: np.ndarray, n: int, radius: float, alpha_min_deg: float = 0.0
+    genes: np.ndarray,
+    n: int,
+    radius: float,
+    alpha_min_deg: float = 0.0,
+    box: tuple[float, float, float] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Genes (P, 4n) -> positions (P, n, 3) [m] and unit thrust directions (P, n, 3).
 
     See the module docstring for the parameterisation; ``alpha`` genes are in [0, 1] and map
-    linearly onto [alpha_min, 90 deg].
+    linearly onto [alpha_min, 90 deg]. With ``box`` (edge lengths [m], a CubeSat bus) the sphere
+    point is projected radially onto the box surface and the thrust lies in the face's tangent
+    plane tilted inward by ``alpha`` (exhaust clears the face by ``alpha``).
     """
     g = np.atleast_2d(genes).reshape(-1, n, 4)
     z = np.clip(g[..., 0], -1.0, 1.0)
@@ -55,8 +61,21 @@ def decode(
     e_phi = np.stack([-np.sin(phi), np.cos(phi), np.zeros_like(phi)], axis=-1)
     e_th = np.stack([z * np.cos(phi), z * np.sin(phi), -s], axis=-1)
     t = np.cos(psi)[..., None] * e_phi + np.sin(psi)[..., None] * e_th
-    u = np.cos(alpha)[..., None] * t - np.sin(alpha)[..., None] * rhat
-    return radius * rhat, u
+    if box is None:
+        u = np.cos(alpha)[..., None] * t - np.sin(alpha)[..., None] * rhat
+        return radius * rhat, u
+    half = 0.5 * np.asarray(box, dtype=float)
+    with np.errstate(divide="ignore"):
+        reach = half / np.abs(rhat)
+    k = np.argmin(reach, axis=-1)
+    pos = rhat * np.take_along_axis(reach, k[..., None], axis=-1)
+    eye = np.eye(3)
+    normal = eye[k] * np.sign(np.take_along_axis(rhat, k[..., None], axis=-1))
+    ea = eye[(k + 1) % 3]
+    eb = eye[(k + 2) % 3]
+    t = np.cos(psi)[..., None] * ea + np.sin(psi)[..., None] * eb
+    u = np.cos(alpha)[..., None] * t - np.sin(alpha)[..., None] * normal
+    return pos, u
 
 
 def columns_batch(pos: np.ndarray, u: np.ndarray, radius: float) -> np.ndarray:
@@ -71,13 +90,14 @@ def fitness(
     radius: float,
     alpha_min_deg: float = 0.0,
     objective: str = "worst_failure",
+    box: tuple[float, float, float] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Graded fitness (higher is better) and the exact radius for each row of ``genes``.
 
     ``objective="worst_failure"``: the worst single-failure radius if positively 2-spanning, else
     ``margin2``; ``"nominal"``: the nominal radius if positively spanning, else ``margin1``.
     """
-    pos, u = decode(genes, n, radius, alpha_min_deg)
+    pos, u = decode(genes, n, radius, alpha_min_deg, box)
     A = columns_batch(pos, u, radius)
     r_nom, r_fail, m1, m2 = radius_stats_batch(A, subsets(n, 5))
     if objective == "worst_failure":
@@ -90,17 +110,25 @@ def fitness(
 
 
 class _LayoutProblem(Problem):
-    def __init__(self, n: int, radius: float, alpha_min_deg: float, objective: str) -> None:
+    def __init__(
+        self,
+        n: int,
+        radius: float,
+        alpha_min_deg: float,
+        objective: str,
+        box: tuple[float, float, float] | None = None,
+    ) -> None:
         xl = np.tile([-1.0, 0.0, 0.0, 0.0], n)
         xu = np.tile([1.0, 2 * np.pi, 2 * np.pi, 1.0], n)
         super().__init__(n_var=4 * n, n_obj=1, xl=xl, xu=xu)
         self.n = n
         self.radius = radius
         self.alpha_min_deg = alpha_min_deg
+        self.box = box
         self.objective = objective
 
     def _evaluate(self, x: np.ndarray, out: dict, *args: Any, **kwargs: Any) -> None:
-        f, _ = fitness(x, self.n, self.radius, self.alpha_min_deg, self.objective)
+        f, _ = fitness(x, self.n, self.radius, self.alpha_min_deg, self.objective, self.box)
         out["F"] = -f[:, None]
 
 
@@ -168,6 +196,7 @@ def design_layout(
     extra_gen: int = 20,
     slp_iter: int = 300,
     time_s: float | None = None,
+    box_size: tuple[float, float, float] | None = None,
 ) -> DesignResult:
     """Search a layout of ``n`` thrusters on a sphere maximising the command-ball radius.
 
@@ -184,7 +213,7 @@ def design_layout(
         Root seed; restart k uses the stream ``SeedSequence(seed, spawn_key=(k,))``. With
         ``time_s=None`` the result depends only on the seed and the budgets.
     radius : float [m]
-        Sphere radius (torque scale).
+        Sphere radius; with ``box_size``, only the torque scale ``R``.
     max_thrust : float [N]
         Thrust of every thruster.
     plume_half_angle_deg : float [deg]
@@ -194,6 +223,8 @@ def design_layout(
         Search budgets (see above).
     time_s : float, optional
         Wall-clock cap [s] over the whole search (makes the result timing-dependent).
+    box_size : (3,) [m], optional
+        Design on a box (CubeSat) bus of these edge lengths instead of the sphere.
 
     Returns
     -------
@@ -216,7 +247,10 @@ def design_layout(
         raise ValueError(f"time_s must be > 0 s, got {time_s}")
     t0 = time.perf_counter()
     deadline = t0 + (time_s if time_s is not None else np.inf)
-    problem = _LayoutProblem(n, radius, plume_half_angle_deg, objective)
+    if box_size is not None and (len(box_size) != 3 or min(box_size) <= 0):
+        raise ValueError(f"box_size must be three edge lengths > 0 m, got {box_size}")
+    box = None if box_size is None else tuple(float(b) for b in box_size)
+    problem = _LayoutProblem(n, radius, plume_half_angle_deg, objective, box)
     best_x: np.ndarray | None = None
     best_f = -np.inf
     n_evals = 0
@@ -249,7 +283,7 @@ def design_layout(
             if all(np.max(np.abs(pop_x[i] - q)) > 1e-6 for q in picked):
                 picked.append(pop_x[i])
         for x in picked:
-            f_ga = float(fitness(x[None], n, radius, plume_half_angle_deg, objective)[0][0])
+            f_ga = float(fitness(x[None], n, radius, plume_half_angle_deg, objective, box)[0][0])
             x_pol, f_pol = x, f_ga
             if f_ga > 0.0 and slp_iter > 0:
                 budget = max(deadline - time.perf_counter(), 0.0)
@@ -267,14 +301,16 @@ def design_layout(
                 best_f, best_x = f_pol, x_pol
     if best_x is None:  # pragma: no cover - restarts >= 1 always yields a candidate
         raise RuntimeError("design search produced no candidate")
-    f, r = fitness(best_x[None, :], n, radius, plume_half_angle_deg, objective)
-    pos, u = decode(best_x, n, radius, plume_half_angle_deg)
+    f, r = fitness(best_x[None, :], n, radius, plume_half_angle_deg, objective, box)
+    pos, u = decode(best_x, n, radius, plume_half_angle_deg, box)
     layout = ThrusterSet(
         pos[0],
         u[0],
         max_thrust,
         radius,
         plume_half_angle_deg=plume_half_angle_deg,
+        bus="sphere" if box is None else "box",
+        box_size=box,
         name=f"ga_n{n}_seed{seed}",
     )
     return DesignResult(
@@ -291,7 +327,7 @@ def design_layout(
 
 def _terms_batch(xs: np.ndarray, problem: _LayoutProblem) -> np.ndarray:
     """All minimax terms (P, K) for gene rows ``xs`` (P, 4n)."""
-    pos, u = decode(xs, problem.n, problem.radius, problem.alpha_min_deg)
+    pos, u = decode(xs, problem.n, problem.radius, problem.alpha_min_deg, problem.box)
     A = columns_batch(pos, u, problem.radius)
     obj = 0 if problem.objective == "worst_failure" else 1
     return failure_terms_batch(A, subsets(problem.n, 5), obj)
