@@ -138,3 +138,22 @@ def test_srp_pushes_particles_anti_sunward(sphere_body):
     dtide = np.linalg.norm(c.r_end_N[0] - a.r_end_N[0])
     kt = GM_SUN / np.linalg.norm(rs) ** 3 * 1500.0
     assert 0 < dtide < 3.0 * 0.5 * kt * t1**2
+
+
+def test_frames_agree_with_srp_tide_and_late_start(sphere_body):
+    """Inertial and rotating equations agree with SRP + tide on, starting at t0 = 3 days."""
+    t0 = 3 * 86400.0
+    r0 = np.array([[900.0, 200.0, -100.0], [-600.0, 500.0, 300.0]])
+    v0 = np.array([[0.01, 0.06, 0.01], [-0.03, -0.04, 0.02]])
+    kw = {
+        "gravity": "point_mass",
+        "t0": t0,
+        "srp": {"diameter": [0.003, 0.01], "density": 1500.0},
+        "tide": True,
+        "rtol": 1e-11,
+    }
+    a = propagate_batch(sphere_body, r0, v0, t0 + 20000.0, frame="inertial", **kw)
+    b = propagate_batch(sphere_body, r0, v0, t0 + 20000.0, frame="rotating", **kw)
+    np.testing.assert_array_equal(a.outcome, b.outcome)
+    np.testing.assert_allclose(a.t_end, b.t_end, rtol=1e-9)
+    np.testing.assert_allclose(a.r_end_N, b.r_end_N, atol=1e-5)

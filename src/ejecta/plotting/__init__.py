@@ -1,0 +1,1 @@
+"""Matplotlib (and plotly) figures, one module per room. Functions return a Figure; none calls show()."""
