@@ -90,7 +90,8 @@ def test_scalar_and_batch_agree():
         np.testing.assert_array_equal(v1, v1b[i])
         np.testing.assert_array_equal(v2, v2b[i])
     v1p, v2p, stp = solve_batch(MU, r1, r2, tof, parallel=True)
-    np.testing.assert_array_equal(v1p, v1b)
+    # threads compile the row kernel into another function: equal to rounding, not bitwise
+    np.testing.assert_allclose(v1p, v1b, rtol=1e-13, atol=0)
     np.testing.assert_array_equal(stp, st)
 
 

@@ -51,7 +51,7 @@ def demo_cmd(
 @app.command("run")
 def run_cmd(
     scenario: Path | None = typer.Argument(
-        None, help="Scenario TOML with an [environment] table (optional)."
+        None, help="Scenario TOML with an environment table (optional)."
     ),
     preset: str | None = typer.Option(None, "--preset", help="paper | literature."),
     days: float | None = typer.Option(None, "--days", min=0.001, help="Days of launches."),
