@@ -58,10 +58,15 @@ def campaign(n: int, workers: int, seed: int, batch: int) -> dict:
     )
     out = Path(tempfile.mkdtemp(prefix=f"bench_mission_{workers}_"))
     stamps: list[float] = []
+    cpu: list[dict] = []
+
+    def on_batch(b, client):
+        stamps.append(time.perf_counter())
+        # workers' CPU seconds: tells contention (other processes) from poor scaling
+        cpu.append(client.run(time.process_time))
+
     t0 = time.perf_counter()
-    run_campaign(
-        scen, out, workers=workers, on_batch=lambda b, c: stamps.append(time.perf_counter())
-    )
+    run_campaign(scen, out, workers=workers, on_batch=on_batch)
     total = time.perf_counter() - t0
     df = load_attempts(out)
     shutil.rmtree(out, ignore_errors=True)
@@ -69,7 +74,11 @@ def campaign(n: int, workers: int, seed: int, batch: int) -> dict:
     k = min(workers, len(stamps) - 1)
     steady_attempts = (len(stamps) - k) * batch
     steady_s = stamps[-1] - stamps[k - 1] if k >= 1 else total
+    k0 = k - 1 if k >= 1 else 0
+    shared = set(cpu[k0]) & set(cpu[-1])
+    busy = [(cpu[-1][w] - cpu[k0][w]) / max(stamps[-1] - stamps[k0], 1e-9) for w in shared]
     return {
+        "worker_cpu_utilisation": busy,
         "workers": workers,
         "attempts": len(df),
         "total_wall_s": total,
@@ -109,7 +118,21 @@ def main() -> int:
         f"dask 2 workers: {c2['steady_attempts_per_s']:.2f} attempts/s steady "
         f"(total {c2['total_wall_s']:.1f} s incl. {c2['startup_and_first_batches_s']:.1f} s)"
     )
-    print(f"2 vs 1 workers: {ratio:.2f}x (target >= 1.7x)")
+    print(
+        f"2 vs 1 workers: {ratio:.2f}x (target >= 1.7x); worker CPU utilisation in the "
+        f"steady phase: 1 worker {np.round(c1['worker_cpu_utilisation'], 2).tolist()}, "
+        f"2 workers {np.round(c2['worker_cpu_utilisation'], 2).tolist()} "
+        "(< 1 means the cores were shared with other processes)"
+    )
+    # attempts per CPU-second of the workers: if it holds with 2 workers, the scaling on two
+    # free cores would be 2 x that ratio (a projection; the direct ratio above is what was seen)
+    per_cpu1 = c1["steady_attempts_per_s"] / max(sum(c1["worker_cpu_utilisation"]), 1e-9)
+    per_cpu2 = c2["steady_attempts_per_s"] / max(sum(c2["worker_cpu_utilisation"]), 1e-9)
+    projected = 2 * per_cpu2 / per_cpu1
+    print(
+        f"attempts per worker CPU-second: 1 worker {per_cpu1:.2f}, 2 workers {per_cpu2:.2f} "
+        f"-> projected 2-worker speed-up on two free cores {projected:.2f}x"
+    )
     out = Path("results/bench")
     out.mkdir(parents=True, exist_ok=True)
     result = {
@@ -117,6 +140,7 @@ def main() -> int:
         "dask_1": c1,
         "dask_2": c2,
         "ratio_2_vs_1": ratio,
+        "projected_ratio_free_cores": projected,
         "target_attempts_per_s_per_core": 1.0,
         "target_ratio": 1.7,
         "quick": args.quick,

@@ -114,7 +114,7 @@ def gravity_cmd(
         "polyhedron", "--model", help="point_mass, polyhedron, harmonics, fast."
     ),
 ) -> None:
-    """Acceleration [m/s^2] and potential [m^2/s^2] at one body-fixed point."""
+    """Acceleration (m/s^2) and potential (m^2/s^2) at one body-fixed point."""
     body = _load_body(name, obj, units, density)
     try:
         g = body.gravity_model(model)

@@ -21,10 +21,11 @@ step s(d) and the acceleration is the gradient of the blend (using grad d = (r -
 nearest surface point), so the field stays continuous and conservative through the hand-over.
 
 Kernel data: ``(coef, lo, inv_h, r_in, r_out, mu, rref, C, S, r_brill, tol, cell_ptr,
-cell_start, cell_facets, exact_below^2, *pdata)`` with coef (nx, ny, nz) B-spline coefficients,
-lo (3,) the position of node (0, 0, 0) [m], inv_h [1/m], the radii [m], the harmonic data of
-:mod:`ejecta.core.harmonics` (C, S unnormalised), cell_ptr (nx-1, ny-1, nz-1) int64 (-1: no
-list; shape (1, 1, 1) when unused), cell_start (M+1,), cell_facets (K,), then the seven items of
+cell_start, cell_facets, cell_lb, exact_below^2, *pdata)`` with coef (nx, ny, nz) B-spline
+coefficients, lo (3,) the position of node (0, 0, 0) [m], inv_h [1/m], the radii [m], the
+harmonic data of :mod:`ejecta.core.harmonics` (C, S unnormalised), cell_ptr (nx-1, ny-1, nz-1)
+int64 (-1: no list; shape (1, 1, 1) when unused), cell_start (M+1,), cell_facets (K,), cell_lb
+(M,) a lower bound of each listed cell's distance to the surface [m], then the seven items of
 the polyhedron kernel data (flattened: numba's parallel loops reject nested tuples).
 """
 
@@ -219,7 +220,7 @@ def _tri_closest_point(r: np.ndarray, verts: np.ndarray, faces: np.ndarray, f: i
 def accel_potential_at(r: np.ndarray, data: tuple, out: np.ndarray) -> float:
     """Acceleration (3,) [m/s^2] into ``out``; returns U [m^2/s^2] (module docstring)."""
     coef, lo, inv_h, r_in, r_out, mu, rref, cc, ss, r_brill, tol = data[:11]
-    cell_ptr, cell_start, cell_facets, exact_d2 = data[11:15]
+    cell_ptr, cell_start, cell_facets, cell_lb, exact_d2 = data[11:16]
     rr = math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
     if rr <= r_in:
         if exact_d2 > 0.0:
@@ -227,9 +228,10 @@ def accel_potential_at(r: np.ndarray, data: tuple, out: np.ndarray) -> float:
             iy = int(math.floor((r[1] - lo[1]) * inv_h))
             iz = int(math.floor((r[2] - lo[2]) * inv_h))
             c = cell_ptr[ix, iy, iz]
-            if c >= 0:
-                verts = data[16]
-                faces = data[17]
+            # cell_lb: lower bound of the distance from the cell to the surface.
+            if c >= 0 and cell_lb[c] * cell_lb[c] < exact_d2:
+                verts = data[17]
+                faces = data[18]
                 best = np.inf
                 qx = qy = qz = 0.0
                 for q in range(cell_start[c], cell_start[c + 1]):
@@ -237,7 +239,7 @@ def accel_potential_at(r: np.ndarray, data: tuple, out: np.ndarray) -> float:
                     if d2 < best:
                         best, qx, qy, qz = d2, px, py, pz
                 if best < exact_d2:
-                    pdata = (data[15], data[16], data[17], data[18], data[19], data[20], data[21])
+                    pdata = (data[16], data[17], data[18], data[19], data[20], data[21], data[22])
                     d = math.sqrt(best)
                     d_lo = BLEND_START * math.sqrt(exact_d2)
                     if d <= d_lo:
@@ -314,6 +316,28 @@ def harmonics_nodes(
     for k in prange(p.shape[0]):
         tmp = np.empty(3)
         u[k] = _harmonics_eval(p[k], mu, rref, cc, ss, nmax, tmp)
+
+
+@njit(cache=True, parallel=True)
+def cell_lower_bounds(
+    centres: np.ndarray,
+    cell_start: np.ndarray,
+    cell_facets: np.ndarray,
+    verts: np.ndarray,
+    faces: np.ndarray,
+    half_diag: float,
+) -> np.ndarray:
+    """Lower bound (M,) of each listed cell's distance to its facets: d(centre) - sqrt(3) h / 2."""
+    m = cell_start.shape[0] - 1
+    out = np.empty(m)
+    for c in prange(m):
+        best = np.inf
+        for q in range(cell_start[c], cell_start[c + 1]):
+            d2 = _tri_closest_point(centres[c], verts, faces, cell_facets[q])[0]
+            if d2 < best:
+                best = d2
+        out[c] = max(0.0, math.sqrt(best) - half_diag)
+    return out
 
 
 @njit(cache=True, parallel=True)

@@ -21,8 +21,15 @@ Inside the body the model returns the smooth continuation of the *exterior* fiel
 interior field: check :meth:`ejecta.body.Body.is_inside` (or use impact detection) and use the
 "polyhedron" model if the interior field is wanted.
 
-The error against the exact polyhedron is measured by :meth:`FastGravity.error_stats` and
-tested in tests/gravity/test_gravity_fast.py; figures in :mod:`ejecta.plotting.gravity`.
+5. Within ``exact_below`` of the surface (default 1.25 h) the exact polyhedron is evaluated,
+   handed over smoothly to the grid (see :mod:`ejecta.core.field_grid`).
+
+Measured error against the exact polyhedron (max relative acceleration error, default options,
+benchmarks/bench_gravity.py; v20 shape, h = 7.16 m): 0 below 4.5 m altitude (exact), <= 4.4e-4
+at 10 m, 8e-5 at 20 m, <= 1.5e-4 in the grid/harmonics blend (1.35-1.45 R_B), <= 1e-5 from
+1.45 to 10 R_B. With ``exact_below=0`` (grid everywhere, ~3x faster near the surface) the error
+is 4.2e-3 at the surface (median 8e-4), 1.6e-3 at 4 m and below 1e-3 above ~8 m. Tests:
+tests/gravity/test_gravity_fast.py; figures: :mod:`ejecta.plotting.gravity`.
 """
 
 from __future__ import annotations
@@ -220,8 +227,28 @@ class FastGravity(GravityModel):
             np.ascontiguousarray(csr[0], dtype=np.int64),
             np.ascontiguousarray(csr[1], dtype=np.int64),
             np.ascontiguousarray(csr[2], dtype=np.int64),
+            self._cell_lower_bounds(csr, lo),
             float(exact_below) ** 2,
             *polyhedron_kernel_data(shape, rho),
+        )
+
+    def _cell_lower_bounds(self, csr: tuple, lo: np.ndarray) -> np.ndarray:
+        """Per listed cell, a lower bound of its distance to the surface [m] (cheap skip test)."""
+        ptr, start, facets = csr
+        if len(start) <= 1:
+            return np.zeros(0)
+        h = self.spacing
+        cells = np.flatnonzero(ptr.ravel() >= 0)
+        order = ptr.ravel()[cells]
+        ijk = np.stack(np.unravel_index(cells[np.argsort(order)], ptr.shape), axis=1)
+        centres = np.ascontiguousarray(lo + h * (ijk + 0.5))
+        return _k.cell_lower_bounds(
+            centres,
+            np.ascontiguousarray(start, dtype=np.int64),
+            np.ascontiguousarray(facets, dtype=np.int64),
+            self.shape.vertices,
+            self.shape.faces,
+            0.5 * math.sqrt(3.0) * h,
         )
 
     # -- precomputation ----------------------------------------------------------------------

@@ -306,7 +306,7 @@ def run_attempt(
     if not term.feasible:
         return finish("capture failed", "thruster allocation infeasible")
     if not ph.capture(prov, term, ev["spin_rad_s"], ev["diameter_m"], rng):
-        return finish("capture failed", "outside the capture envelope")
+        return finish("capture failed", f"grappler did not hold the rock ({scen.capture.model})")
 
     # --- 6. return and dock ---------------------------------------------------------------
     craft_c = truth.state_at(term.t_contact)

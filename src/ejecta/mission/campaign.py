@@ -111,6 +111,10 @@ def preflight(scenario: MissionScenario) -> dict[str, str]:
         prov = get_providers(scenario)
     except (ImportError, FileNotFoundError, KeyError, ValueError) as err:
         raise ConfigError(f"scenario cannot be run: {err}") from err
+    # one short propagation here compiles (or loads) the integrator and writes numba's cache
+    # once, before several workers would each compile it at the same time
+    r0 = np.array([scenario.mothership.orbit_radius_m, 0.0, 0.0])
+    prov.propagate(r0, np.array([0.0, np.sqrt(prov.mu / r0[0]), 0.0]), 0.0, 60.0, 30.0)
     return dict(prov.sources)
 
 

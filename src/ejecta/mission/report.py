@@ -93,7 +93,7 @@ def write_report(
     ----------
     campaign_dir : str or Path
         Folder written by ``ejecta mission run`` (``attempts.parquet`` + ``manifest.json``); a
-        ``days_summary.parquet`` there (``ejecta mission days --out`` the same folder) replaces
+        ``days/days_summary.parquet`` below it (``ejecta mission days --out DIR/days``) replaces
         the weekly upper bound.
     out_dir : str or Path, optional
         Report folder (default ``campaign_dir/report``).
@@ -125,6 +125,8 @@ def write_report(
         "success_vs_particle": pm.fig_success_vs(df),
     }
     days_file = campaign_dir / "days_summary.parquet"
+    if not days_file.is_file():
+        days_file = campaign_dir / "days" / "days_summary.parquet"
     if days_file.is_file():
         weekly = pd.read_parquet(days_file)
         note = "days-of-activity mode, shared fleet"

@@ -176,13 +176,13 @@ def fig_timeline(row: dict[str, Any] | pd.Series, t_end_flight: float | None = N
         )
     for i, (name, t) in enumerate(pts):
         ax.plot([t, t], [-0.3, 0.3], "k-", lw=0.8)
-        ax.annotate(name, (t, 0.32 + 0.12 * (i % 2)), ha="center", fontsize=8)
+        ax.annotate(name, (t, 0.32 + 0.1 * (i % 3)), ha="center", fontsize=8)
     if t_end_flight is not None:
         te = (t_end_flight - t0) / 60.0
         ax.axvline(te, color="tab:red", ls="--", lw=1)
         ax.annotate("particle flight ends", (te, -0.45), color="tab:red", fontsize=8, ha="center")
     ax.set_yticks([])
-    ax.set_ylim(-0.6, 0.7)
+    ax.set_ylim(-0.6, 0.8)
     ax.set_xlabel("minutes after launch")
     outcome = "success" if bool(row["success"]) else f"failed: {row['failure_reason']}"
     ax.set_title(f"Attempt {int(row['attempt'])}: {outcome}")
@@ -234,10 +234,18 @@ def fig_trajectories_3d(
         line(detail.particle.states[:, :3], "particle", "orange")
     if detail.observer is not None:
         line(detail.observer.states[:, :3], "daughter (tracking)", "royalblue", "dot")
-    for k, seg in enumerate(detail.outbound):
-        line(seg.states[:, :3], "daughter outbound" if k == 0 else f"outbound {k}", "blue")
-    for k, seg in enumerate(detail.inbound):
-        line(seg.states[:, :3], "daughter return" if k == 0 else f"return {k}", "green")
+
+    def joined(segs: list) -> np.ndarray:
+        # one trace per leg; re-plans split it into arcs, joined with NaN gaps
+        parts = []
+        for seg in segs:
+            parts += [seg.states[:, :3], np.full((1, 3), np.nan)]
+        return np.vstack(parts)
+
+    if detail.outbound:
+        line(joined(detail.outbound), f"daughter outbound ({len(detail.outbound)} arcs)", "blue")
+    if detail.inbound:
+        line(joined(detail.inbound), "daughter return", "green")
     if detail.mothership is not None:
         line(detail.mothership[:, 1:4], "mothership", "black")
     fig.update_layout(
