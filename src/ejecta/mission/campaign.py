@@ -224,6 +224,7 @@ def run_campaign(
     command : str
         Recorded in the manifest.
     """
+    import dask
     from dask.distributed import as_completed
 
     from ejecta.parallel import dask_client
@@ -269,9 +270,16 @@ def run_campaign(
     scen_json = json.dumps(scenario.model_dump(mode="json", by_alias=True))
     written = 0
     stopped = False
+    # generous timeouts: on a loaded machine workers start slowly (numba caches, shape tables),
+    # and a worker lost mid-run must not fail the campaign: its batches are simply re-run
+    timeouts = {
+        "distributed.comm.timeouts.connect": "120s",
+        "distributed.comm.timeouts.tcp": "300s",
+        "distributed.scheduler.allowed-failures": 6,
+    }
     try:
         if todo:
-            with dask_client(workers, scheduler) as client:
+            with dask.config.set(timeouts), dask_client(workers, scheduler) as client:
                 futures = [
                     client.submit(
                         run_batch,
