@@ -13,7 +13,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 run: $(STAMP)
-	$(BIN)/ejecta environment demo --out results/demo
+	$(BIN)/ejecta mission run scenarios/mission_default.toml --workers 2 --out results/mission --report
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks

@@ -67,8 +67,19 @@ def rows_to_table(rows: list[dict[str, Any]], extra: dict[str, Any] | None = Non
     return pa.Table.from_arrays(arrays, names=names)
 
 
+def single_threaded() -> None:
+    """One numba thread in this worker: a worker is one core (``threads_per_worker=1``); numba's
+    parallel kernels (surface tests, batch propagation) would otherwise start a thread per core
+    in every worker and the workers would fight over the cores."""
+    import numba
+
+    if numba.get_num_threads() != 1:
+        numba.set_num_threads(1)
+
+
 def run_batch(scenario_json: str, batch: int, batch_size: int, n_events: int) -> pa.Table:
     """Run one batch of attempts (a dask task); returns its rows as an Arrow table."""
+    single_threaded()
     scen = scenario_from_dict(json.loads(scenario_json))
     lo = batch * batch_size
     hi = min(lo + batch_size, n_events)

@@ -21,7 +21,7 @@ import pyarrow as pa
 
 from ejecta.mission import phases as ph
 from ejecta.mission.attempt import run_attempt
-from ejecta.mission.campaign import preflight, rows_to_table
+from ejecta.mission.campaign import preflight, rows_to_table, single_threaded
 from ejecta.mission.config import MissionScenario, scenario_from_dict
 from ejecta.mission.providers import get_providers, launch_event_from_row
 from ejecta.results import write_manifest, write_table
@@ -78,6 +78,7 @@ def launches_for(scenario: MissionScenario, replicate: int) -> list[dict]:
 
 def run_days_task(scenario_json: str, variant: str, replicate: int) -> pa.Table:
     """One variant x replicate: every launch of the period in time order, shared fleet."""
+    single_threaded()
     scen = scenario_from_dict(json.loads(scenario_json))
     prov = get_providers(scen)
     fleet = ph.make_fleet(scen.fleet)
