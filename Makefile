@@ -28,6 +28,7 @@ format: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python -m pip install -q -e ".[test,bench]"
+	$(BIN)/python benchmarks/prepare_anchors.py
 	$(BIN)/python benchmarks/run_all.py
 
 clean:

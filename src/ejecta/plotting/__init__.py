@@ -1,1 +1,4 @@
-"""Matplotlib (and plotly) figures, one module per room. Functions return a Figure; none calls show()."""
+"""Matplotlib (and plotly) figures, one module per room.
+
+Functions return a Figure and never call ``show()``.
+"""
