@@ -141,7 +141,7 @@ def heliocentric_state(
     for _ in range(50):
         d = (ea - e * np.sin(ea) - m) / (1.0 - e * np.cos(ea))
         ea -= d
-        if np.max(np.abs(d)) < 1e-14:
+        if d.size == 0 or np.max(np.abs(d)) < 1e-14:  # an empty epoch list is valid
             break
     ce, se = np.cos(ea), np.sin(ea)
     b = a * math.sqrt(1.0 - e * e)

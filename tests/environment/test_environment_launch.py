@@ -149,3 +149,15 @@ def test_bad_arguments(body):
         sample_launches("paper", 0, 1, body=body)
     with pytest.raises(KeyError, match="preset"):
         get_preset("nope")
+
+
+def test_a_window_without_launches_gives_an_empty_table():
+    # Regression: a short window with no Poisson event used to crash in the Sun ephemeris
+    # (reduction over an empty epoch array), aborting whole mission campaigns.
+    from ejecta.body import Body
+    from ejecta.environment import sample_launches
+
+    body = Body.default("bennu")
+    sizes = [len(sample_launches("paper", 0.01, s, body=body)) for s in range(40)]
+    assert 0 in sizes  # 0.26 expected launches per window: most windows are empty
+    assert any(n > 0 for n in sizes)
