@@ -19,18 +19,12 @@ axes rotated by theta(t0) from B. ``t_max`` is an absolute end time on the same 
 
 from __future__ import annotations
 
-import hashlib
-import importlib.util
 import math
-import os
-import sys
-import threading
 import warnings
 import weakref
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from enum import IntEnum
-from pathlib import Path
 from types import ModuleType
 from typing import Any
 
@@ -40,6 +34,7 @@ import numpy as np
 from ejecta.constants._body import AU, C_LIGHT, GM_SUN, SOLAR_FLUX_1AU
 from ejecta.core import integrators as _integ_template
 from ejecta.core import surface as _surface
+from ejecta.kernel_binding import bind_gravity_kernel
 
 __all__ = [
     "Outcome",
@@ -169,93 +164,30 @@ class PropagationResult:
 _TEMPLATE_LINE = (
     "from ejecta.core.point_mass import accel_into as _gravity_accel  # GRAVITY-KERNEL-LINE"
 )
-_INTEGRATORS: dict[int, ModuleType] = {}
-_LOCK = threading.Lock()
-
-
-def _cache_dir() -> Path:
-    env = os.environ.get("EJECTA_CACHE_DIR")
-    base = Path(env) if env else Path.home() / ".cache" / "ejecta"
-    return base / "integrators"
-
-
-def _source_of(module_name: str) -> str:
-    spec = importlib.util.find_spec(module_name)
-    if spec is None or spec.origin is None:
-        return ""
-    try:
-        return Path(spec.origin).read_text()
-    except OSError:
-        return ""
 
 
 def integrator_for(kernel: Any) -> ModuleType:
     """The integrator module compiled for a gravity kernel (numba dispatcher).
 
-    The template :mod:`ejecta.core.integrators` names its gravity kernel in one import line; this
-    writes a copy with that line pointing at ``kernel`` (found by module and name) to
-    ``$EJECTA_CACHE_DIR/integrators/`` (default ``~/.cache/ejecta``), keyed by a hash of every
-    source it depends on, and imports it, so numba's on-disk cache works across processes (a
-    dispatcher passed as an argument would recompile in every process).
+    :mod:`ejecta.core.integrators` is the template; see :mod:`ejecta.kernel_binding` for why a
+    bound copy (cached under ``$EJECTA_CACHE_DIR/integrators/``) rather than a kernel argument.
 
     Raises
     ------
     TypeError
         If ``kernel`` is not an importable module-level numba function.
     """
-    key = id(kernel)
-    mod = _INTEGRATORS.get(key)
-    if mod is not None:
-        return mod
-    py = getattr(kernel, "py_func", None)
-    if py is None:
-        raise TypeError(f"gravity kernel must be a numba @njit function, got {kernel!r}")
-    modname, name = py.__module__, py.__name__
-    try:
-        owner = importlib.import_module(modname)
-    except ImportError as exc:
-        raise TypeError(f"gravity kernel module {modname!r} is not importable") from exc
-    if getattr(owner, name, None) is not kernel:
-        raise TypeError(
-            f"gravity kernel {modname}.{name} must be a module-level @njit function "
-            "reachable by that name"
-        )
-    template = Path(_integ_template.__file__).read_text()
-    if _TEMPLATE_LINE not in template:  # pragma: no cover - guards edits of the template
-        raise RuntimeError("integrator template lost its gravity-kernel line")
-    src = template.replace(_TEMPLATE_LINE, f"from {modname} import {name} as _gravity_accel")
-    h = hashlib.sha1(src.encode())
-    for dep in (
-        "ejecta.core.surface",
-        "ejecta.core.perturbations",
-        "ejecta.core.dop853_coefficients",
-        modname,
-    ):
-        h.update(_source_of(dep).encode())
-    h.update(numba.__version__.encode())
-    digest = h.hexdigest()[:16]
-    uniq = f"_ejecta_integrator_{digest}"
-    with _LOCK:
-        mod = _INTEGRATORS.get(key)
-        if mod is not None:
-            return mod
-        if uniq in sys.modules:
-            mod = sys.modules[uniq]
-        else:
-            d = _cache_dir()
-            d.mkdir(parents=True, exist_ok=True)
-            path = d / f"{uniq}.py"
-            if not path.is_file() or path.read_text() != src:
-                tmp = d / f"{uniq}.{os.getpid()}.tmp"
-                tmp.write_text(src)
-                os.replace(tmp, path)
-            spec = importlib.util.spec_from_file_location(uniq, path)
-            assert spec is not None and spec.loader is not None
-            mod = importlib.util.module_from_spec(spec)
-            sys.modules[uniq] = mod
-            spec.loader.exec_module(mod)
-        _INTEGRATORS[key] = mod
-    return mod
+    return bind_gravity_kernel(
+        _integ_template,
+        _TEMPLATE_LINE,
+        kernel,
+        subdir="integrators",
+        deps=(
+            "ejecta.core.surface",
+            "ejecta.core.perturbations",
+            "ejecta.core.dop853_coefficients",
+        ),
+    )
 
 
 # ----------------------------------------------------------------------------------------------

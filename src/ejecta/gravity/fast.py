@@ -50,6 +50,7 @@ from ejecta.core import field_grid as _k
 from ejecta.core import harmonics as _h
 from ejecta.gravity.base import GravityModel, as_points, register_gravity_model
 from ejecta.gravity.polyhedron import polyhedron_kernel_data
+from ejecta.kernel_binding import cache_root
 from ejecta.shape import Shape
 
 #: Bump when the precomputation changes, so stale caches are ignored.
@@ -61,7 +62,7 @@ EXACT_REACH = 2.0
 
 def cache_dir() -> Path:
     """Directory of precomputed fields: ``$EJECTA_CACHE_DIR`` or ``~/.cache/ejecta``."""
-    return Path(os.environ.get("EJECTA_CACHE_DIR", Path.home() / ".cache" / "ejecta"))
+    return cache_root()
 
 
 def cache_key(shape: Shape, density: float, options: dict[str, Any]) -> str:
