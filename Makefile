@@ -19,7 +19,10 @@ lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks
 	$(BIN)/ruff format --check src tests benchmarks
 
+# Compile the numba kernels and build the fast field once, in 2 processes, before the 2 pytest
+# workers start (otherwise each compiles the same kernels: minutes on a cold machine).
 test: $(STAMP) lint
+	$(BIN)/ejecta cache warm --jobs 2
 	$(BIN)/python -m pytest -n 2 -q
 
 format: $(STAMP)

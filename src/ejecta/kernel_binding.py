@@ -6,6 +6,9 @@ process (its cache misses for dispatcher arguments), which costs tens of seconds
 each gravity kernel we write a copy of the template with that line pointing at the kernel, under
 ``$EJECTA_CACHE_DIR/<subdir>/`` (default ``~/.cache/ejecta``), named by a hash of every source it
 depends on, and import it; numba then caches the copy like any module.
+
+:func:`cache_lock` serialises the expensive builds of cache entries (the fast field grids) across
+processes, so that Dask or test workers starting together build each entry once.
 """
 
 from __future__ import annotations
@@ -16,6 +19,8 @@ import importlib.util
 import os
 import sys
 import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from types import ModuleType
 from typing import Any
@@ -24,12 +29,36 @@ import numba
 
 _BOUND: dict[tuple[str, int], ModuleType] = {}
 _LOCK = threading.Lock()
+_BUILD_LOCK = threading.RLock()
 
 
 def cache_root() -> Path:
     """Root of generated modules and grids: ``$EJECTA_CACHE_DIR`` or ``~/.cache/ejecta``."""
     env = os.environ.get("EJECTA_CACHE_DIR")
     return Path(env) if env else Path.home() / ".cache" / "ejecta"
+
+
+@contextmanager
+def cache_lock(name: str) -> Iterator[None]:
+    """Hold an exclusive inter-process lock ``<cache_root>/locks/<name>.lock`` (POSIX flock).
+
+    Used around expensive builds of cache entries so that concurrent processes build once.
+    Where ``fcntl`` is unavailable (Windows) it only serialises threads of this process.
+    """
+    folder = cache_root() / "locks"
+    folder.mkdir(parents=True, exist_ok=True)
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - Windows
+        with _BUILD_LOCK:
+            yield
+        return
+    with open(folder / f"{name}.lock", "a") as fh:
+        fcntl.flock(fh.fileno(), fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
 
 
 def _source_of(module_name: str) -> str:

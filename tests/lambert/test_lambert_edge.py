@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from ejecta.core.kepler import propagate_kepler
@@ -64,6 +64,9 @@ def test_near_180_degrees(seed, log_delta_deg, side, r1n, r2n, tof, prograde):
 
 
 @settings(max_examples=100, deadline=None)
+# Found by hypothesis: a fast, nearly radial hyperbola whose Vallado initial guess put the
+# universal-Kepler iteration of the oracle on the wrong side of the root (now bracketed).
+@example(seed=0, log_delta_deg=-2.0, r1n=770.0, ratio=0.5, tof=600.0, long_way=False)
 @given(
     seed=st.integers(0, 2**31),
     log_delta_deg=st.floats(-7.0, -1.0),

@@ -37,6 +37,9 @@ def _main(
 from ejecta.cli import body as _body  # noqa: E402
 
 app.add_typer(_body.app, name="body")
+from ejecta.cli import cache as _cache  # noqa: E402
+
+app.add_typer(_cache.app, name="cache")
 from ejecta.cli import environment as _environment  # noqa: E402
 
 app.add_typer(_environment.app, name="environment")

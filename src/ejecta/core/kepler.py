@@ -52,6 +52,15 @@ def stumpff_cs(z: float) -> tuple[float, float]:
 
 
 @njit(cache=True, error_model="numpy")
+def _at_chi(chi: float, r0n: float, sigma0: float, alpha: float) -> tuple[float, float, float]:
+    """Stumpff C, S and the radius r [m] at universal anomaly chi."""
+    chi2 = chi * chi
+    z = alpha * chi2
+    c, s = stumpff_cs(z)
+    return c, s, chi2 * c + sigma0 * chi * (1.0 - z * s) + r0n * (1.0 - z * c)
+
+
+@njit(cache=True, error_model="numpy")
 def _kepler_chi(
     mu: float, r0n: float, sigma0: float, alpha: float, dt: float
 ) -> tuple[float, float, float, float, int]:
@@ -60,6 +69,10 @@ def _kepler_chi(
     F(chi) = sigma0 chi^2 C + (1 - alpha r0) chi^3 S + r0 chi - sqrt(mu) dt = 0 with
     sigma0 = r0 . v0 / sqrt(mu), z = alpha chi^2 (Curtis eq. 3.46). Returns chi, C, S, r and the
     iteration count (negative if the iteration did not converge).
+
+    F is strictly increasing (dF/dchi = r > 0) with F(0) = -sqrt(mu) dt, so the root is
+    bracketed by 0 on one side; the iteration keeps the bracket [lo, hi] and bisects whenever a
+    Laguerre step leaves it (a bad guess on a near-rectilinear hyperbola otherwise runs away).
     """
     smu = math.sqrt(mu)
     # Initial guess (Vallado Algorithm 8).
@@ -81,7 +94,13 @@ def _kepler_chi(
     r = r0n
     n = 5.0
     one_m_ar0 = 1.0 - alpha * r0n
-    for it in range(60):
+    if dt >= 0.0:
+        lo, hi = 0.0, math.inf
+    else:
+        lo, hi = -math.inf, 0.0
+    if not (lo < chi < hi):
+        chi = 0.5 * smu * dt / r0n if dt != 0.0 else 0.0
+    for it in range(200):
         chi2 = chi * chi
         z = alpha * chi2
         c, s = stumpff_cs(z)
@@ -99,20 +118,32 @@ def _kepler_chi(
         if den == 0.0:
             den = fp if fp != 0.0 else 1.0
         dchi = n * f / den
-        chi -= dchi
         # Cubic convergence: once the step is 1e-12 relative the error is at rounding level (the
         # residual of F itself is only known to ~1e-16 of its largest term, so demand no more).
-        if abs(dchi) <= 1e-12 * max(1.0, abs(chi)) or abs(f) <= f_noise:
-            chi2 = chi * chi
-            z = alpha * chi2
-            c, s = stumpff_cs(z)
-            r = chi2 * c + sigma0 * chi * (1.0 - z * s) + r0n * (1.0 - z * c)
+        if math.isfinite(f) and (abs(dchi) <= 1e-12 * max(1.0, abs(chi)) or abs(f) <= f_noise):
+            chi -= dchi
+            c, s, r = _at_chi(chi, r0n, sigma0, alpha)
             return chi, c, s, r, it + 1
-    chi2 = chi * chi
-    z = alpha * chi2
-    c, s = stumpff_cs(z)
-    r = chi2 * c + sigma0 * chi * (1.0 - z * s) + r0n * (1.0 - z * c)
-    return chi, c, s, r, -60
+        # F increasing: the root lies below chi where F > 0, above where F < 0; an overflowed F
+        # means chi overshot in the direction of dt.
+        if f > 0.0 or (math.isnan(f) and dt > 0.0):
+            hi = chi
+        elif f < 0.0 or math.isnan(f):
+            lo = chi
+        nxt = chi - dchi
+        if not (lo < nxt < hi) or not math.isfinite(nxt):
+            if math.isinf(hi):
+                nxt = 2.0 * chi if chi > 0.0 else 1.0
+            elif math.isinf(lo):
+                nxt = 2.0 * chi if chi < 0.0 else -1.0
+            else:
+                nxt = 0.5 * (lo + hi)
+                if hi - lo <= 1e-15 * max(1.0, abs(nxt)):  # bracket at rounding level
+                    c, s, r = _at_chi(nxt, r0n, sigma0, alpha)
+                    return nxt, c, s, r, it + 1
+        chi = nxt
+    c, s, r = _at_chi(chi, r0n, sigma0, alpha)
+    return chi, c, s, r, -200
 
 
 @njit(cache=True, error_model="numpy")

@@ -50,7 +50,7 @@ from ejecta.core import field_grid as _k
 from ejecta.core import harmonics as _h
 from ejecta.gravity.base import GravityModel, as_points, register_gravity_model
 from ejecta.gravity.polyhedron import polyhedron_kernel_data
-from ejecta.kernel_binding import cache_root
+from ejecta.kernel_binding import cache_lock, cache_root
 from ejecta.shape import Shape
 
 #: Bump when the precomputation changes, so stale caches are ignored.
@@ -179,36 +179,17 @@ class FastGravity(GravityModel):
         self.from_cache = False
         self.node_counts: dict[str, int] = {}
         rref = shape.radius_vol_eq
-        if use_cache and self.cache_path.is_file():
-            z = np.load(self.cache_path)
-            coef, lo, cc, ss = z["coef"], z["lo"], z["C"], z["S"]
-            csr = (z["cell_ptr"], z["cell_start"], z["cell_facets"])
-            self.from_cache = True
-            self.precompute_seconds = float(z["seconds"])
-            if "cpu_seconds" in z.files:
-                self.precompute_cpu_seconds = float(z["cpu_seconds"])
+        if use_cache:
+            # One build per machine: processes that need the same field at once (Dask workers,
+            # test workers) wait for the first to write it, then load it.
+            with cache_lock(self.cache_path.name):
+                if self.cache_path.is_file():
+                    coef, lo, cc, ss, csr = self._load()
+                else:
+                    coef, lo, cc, ss, csr = self._build(progress)
+                    self._save(coef, lo, cc, ss, csr)
         else:
-            t0 = time.perf_counter()
-            c0 = time.process_time()
-            coef, lo, cc, ss, csr = self._precompute(progress)
-            self.precompute_seconds = time.perf_counter() - t0
-            self.precompute_cpu_seconds = time.process_time() - c0
-            if use_cache:
-                self.cache_path.parent.mkdir(parents=True, exist_ok=True)
-                tmp = self.cache_path.with_suffix(f".tmp{os.getpid()}.npz")
-                np.savez(
-                    tmp,
-                    coef=coef,
-                    lo=lo,
-                    C=cc,
-                    S=ss,
-                    cell_ptr=csr[0],
-                    cell_start=csr[1],
-                    cell_facets=csr[2],
-                    seconds=self.precompute_seconds,
-                    cpu_seconds=self.precompute_cpu_seconds,
-                )
-                os.replace(tmp, self.cache_path)
+            coef, lo, cc, ss, csr = self._build(progress)
         self.r_in = r_in * rb
         self.r_out = r_out * rb
         self.kernel = _k.accel_into
@@ -232,6 +213,42 @@ class FastGravity(GravityModel):
             float(exact_below) ** 2,
             *polyhedron_kernel_data(shape, rho),
         )
+
+    def _load(self) -> tuple:
+        z = np.load(self.cache_path)
+        self.from_cache = True
+        self.precompute_seconds = float(z["seconds"])
+        if "cpu_seconds" in z.files:
+            self.precompute_cpu_seconds = float(z["cpu_seconds"])
+        csr = (z["cell_ptr"], z["cell_start"], z["cell_facets"])
+        return z["coef"], z["lo"], z["C"], z["S"], csr
+
+    def _build(self, progress: Callable[[int, int], None] | None) -> tuple:
+        t0 = time.perf_counter()
+        c0 = time.process_time()
+        out = self._precompute(progress)
+        self.precompute_seconds = time.perf_counter() - t0
+        self.precompute_cpu_seconds = time.process_time() - c0
+        return out
+
+    def _save(
+        self, coef: np.ndarray, lo: np.ndarray, cc: np.ndarray, ss: np.ndarray, csr: tuple
+    ) -> None:
+        self.cache_path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = self.cache_path.with_suffix(f".tmp{os.getpid()}.npz")
+        np.savez(
+            tmp,
+            coef=coef,
+            lo=lo,
+            C=cc,
+            S=ss,
+            cell_ptr=csr[0],
+            cell_start=csr[1],
+            cell_facets=csr[2],
+            seconds=self.precompute_seconds,
+            cpu_seconds=self.precompute_cpu_seconds,
+        )
+        os.replace(tmp, self.cache_path)
 
     def _cell_lower_bounds(self, csr: tuple, lo: np.ndarray) -> np.ndarray:
         """Per listed cell, a lower bound of its distance to the surface [m] (cheap skip test)."""
