@@ -1,7 +1,8 @@
 """Environment benchmark: a 45-day ``paper`` population on the v20 Bennu shape, with spin.
 
-Ours: ``ejecta.environment.run_population`` (numba DOP853, the "fast" field, impact on the
-12,288-facet polyhedron, all particles), target < 60 s on 2 cores.
+Ours: ``ejecta.environment.run_population`` (numba DOP853, the "fast" field with its grid down to
+the surface, ``DynamicsConfig.fast_exact_below_m = 0``; impact on the exact 12,288-facet
+polyhedron; observation included; all particles), target < 60 s on 2 cores.
 Anchor: scipy ``solve_ivp(method="DOP853")`` with the exact polyhedron gravity
 (``body.gravity_model("polyhedron").acceleration``) and a surface-crossing event, on a random
 subsample of the same particles. scipy on the exact 12,288-facet field needs minutes for one

@@ -67,3 +67,24 @@ def test_same_table_for_one_and_two_workers():
     two = run_population("literature", 0.5, 7, workers=2, use_dask=True, **kw)
     assert len(one) > 5
     pd.testing.assert_frame_equal(one, two)
+
+
+def test_fast_grid_to_the_surface_matches_the_exact_shell():
+    # The population default (grid down to the surface) against the fast model's exact 9 m shell:
+    # same outcomes and landing facets, flight times within 1e-3 relative.
+    body = default_body()
+    kw = dict(body=body, chunk_size=64, observation=None)
+    grid = run_population("paper", 0.5, 3, dynamics=DynamicsConfig(t_max_s=86400.0), **kw)
+    shell = run_population(
+        "paper", 0.5, 3, dynamics=DynamicsConfig(t_max_s=86400.0, fast_exact_below_m=None), **kw
+    )
+    assert len(grid) >= 8
+    assert (grid["outcome"] == shell["outcome"]).all()
+    assert (grid["land_facet"] == shell["land_facet"]).all()
+    rel = np.abs(grid["flight_time_s"] / shell["flight_time_s"] - 1.0)
+    assert rel.max() < 1e-3
+
+
+def test_negative_exact_shell_is_named():
+    with pytest.raises(ValueError, match="fast_exact_below_m"):
+        DynamicsConfig(fast_exact_below_m=-1.0)

@@ -161,6 +161,14 @@ class DynamicsConfig(StrictModel):
     escape_radius_m : float or None
         Radius beyond which positive-energy particles count as escaped (default: the
         propagator's).
+    fast_exact_below_m : float or None
+        ``"fast"`` model only: within this distance of the surface [m] the exact polyhedron
+        replaces the grid (:class:`ejecta.gravity.FastGravity` ``exact_below``). Default 0: the
+        grid everywhere. Its error there (max 4e-3 relative acceleration at the surface, 1e-3
+        above ~8 m) moves no outcome and flight times by < 4e-4 relative against the default
+        9 m exact shell, which costs ~250x more on the 12,288-facet v20 shape (particles spend
+        much of their flight near the surface; benchmarks/bench_environment.py checks outcomes
+        against scipy DOP853 on the exact polyhedron). None: the model's default shell.
     """
 
     gravity: str = "fast"
@@ -170,6 +178,7 @@ class DynamicsConfig(StrictModel):
     radiation_pressure_efficiency: float = Field(default=1.0, ge=0.0, le=2.0)
     tide: bool = False
     escape_radius_m: float | None = Field(default=None, gt=0.0)
+    fast_exact_below_m: float | None = Field(default=0.0, ge=0.0)
 
 
 class OrbitConfig(StrictModel):

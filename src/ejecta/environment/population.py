@@ -169,12 +169,15 @@ def _propagate(
     if sun.epoch_tdb_s is not None:
         kwargs["epoch_tdb"] = sun.epoch_tdb_s
     horizon = dyn.t_max_s if t_max_s is None else t_max_s
+    gravity: Any = dyn.gravity
+    if gravity == "fast" and dyn.fast_exact_below_m is not None:
+        gravity = body.gravity_model("fast", exact_below=dyn.fast_exact_below_m)
     return propagate_batch(
         body,
         r0_N,
         v0_N,
         t_launch + horizon,
-        gravity=dyn.gravity,
+        gravity=gravity,
         t0=t_launch,
         rtol=dyn.rtol,
         tide=dyn.tide,

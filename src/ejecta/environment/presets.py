@@ -40,7 +40,15 @@
     is 71 % re-impact / 2.4 % orbit / 27 % escape (median life 2.6 h); the tracked sample
     (111 particles) 68 / 21 / 12 % with an 8.2 h median lifetime: the split is within the
     sampling errors, the lifetime ~2 h longer than Chesley's ~6 h (a 2 h track gives 76 / 13 /
-    11 % and 7.0 h: no single track length matches both).
+    11 % and 7.0 h: no single track length matches both). These figures are the same with the
+    population default of the fast field's grid down to the surface (re-measured 2026-12-17).
+
+    Tried and not adopted: a length-biased selection (a particle enters the sample with
+    probability proportional to its longest track, >= 3 frames, as sparse imaging sequences
+    would select) with the speed law re-fitted gives 67 / 18 / 14 % and a 7.3 h median
+    (median 13 cm/s, sigma 0.25); across the fits tried, more orbiters always came with a longer
+    median (12 cm/s, sigma 0.15: 83 / 11 / 6 %, 5.9 h). The ~6 h lifetime is not reproduced
+    together with the split by gravity + spin + SRP and these selections: the gap is open.
 """
 
 from __future__ import annotations

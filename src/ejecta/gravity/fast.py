@@ -27,8 +27,11 @@ interior field: check :meth:`ejecta.body.Body.is_inside` (or use impact detectio
 Measured error against the exact polyhedron (max relative acceleration error, default options,
 benchmarks/bench_gravity.py; v20 shape, h = 7.16 m): 0 below 4.5 m altitude (exact), <= 4.4e-4
 at 10 m, 8e-5 at 20 m, <= 1.5e-4 in the grid/harmonics blend (1.35-1.45 R_B), <= 1e-5 from
-1.45 to 10 R_B. With ``exact_below=0`` (grid everywhere, ~3x faster near the surface) the error
-is 4.2e-3 at the surface (median 8e-4), 1.6e-3 at 4 m and below 1e-3 above ~8 m. Tests:
+1.45 to 10 R_B. With ``exact_below=0`` (grid everywhere) the error is 4.2e-3 at the surface
+(median 8e-4), 1.6e-3 at 4 m and below 1e-3 above ~8 m, and a point near the surface costs
+0.5-0.7 us instead of the exact sum's 140 us (built-in shape, 2,048 facets) or 800 us (v20,
+12,288 facets; one thread): population runs, whose particles spend much of their flight near
+the surface, use it (``ejecta.environment.DynamicsConfig.fast_exact_below_m``). Tests:
 tests/gravity/test_gravity_fast.py; figures: :mod:`ejecta.plotting.gravity`.
 """
 
