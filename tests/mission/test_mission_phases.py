@@ -56,20 +56,6 @@ def test_terminator_orbit_faces_the_sun(scen):
     np.testing.assert_allclose(x[:, 0], 0.0, atol=1e-9)  # Sun along +x_N
 
 
-def test_visible_geometry():
-    obs = np.array([[0.0, 1500.0, 0.0]])
-    # sunlit, in range, line of sight clear
-    assert ph.visible(obs, np.array([[300.0, 600.0, 0.0]]), 0.01, 245.0, 0.005)[0]
-    # behind the body as seen from the observer
-    assert not ph.visible(obs, np.array([[0.0, -300.0, 0.0]]), 0.01, 245.0, 0.005)[0]
-    # in the shadow cylinder (anti-Sun side, close to the axis)
-    assert not ph.visible(
-        np.array([[-1500.0, 0, 0]]), np.array([[-300.0, 50.0, 0.0]]), 0.01, 245.0, 0.005
-    )[0]
-    # too faint: limiting range 1 km * 0.001 / 0.005 = 200 m
-    assert not ph.visible(obs, np.array([[300.0, 600.0, 0.0]]), 0.001, 245.0, 0.005)[0]
-
-
 def _line(r0, v, t0=0.0, span=3600.0):
     t = np.linspace(t0, t0 + span, 121)
     r = np.asarray(r0)[None, :] + (t - t0)[:, None] * np.asarray(v)[None, :]

@@ -59,21 +59,9 @@ def launches_for(scenario: MissionScenario, replicate: int) -> list[dict]:
     """All particles launched in ``days.days`` days for ``replicate``, in launch order."""
     prov = get_providers(scenario)
     seed = int(case_seed(scenario.campaign.seed, replicate, 0).generate_state(1)[0])
-    if prov._environment is not None:
-        df = prov._environment(
-            scenario.environment.preset, scenario.days.days, seed, body=prov.body
-        )
-        rng = case_rng(scenario.campaign.seed, replicate, 2)
-        return [launch_event_from_row(row, rng) for _, row in df.iterrows()]
-    # fallback: Poisson launches at the paper's 26/day (obscuration-corrected rate)
+    df = prov._environment(scenario.environment.preset, scenario.days.days, seed, body=prov.body)
     rng = case_rng(scenario.campaign.seed, replicate, 2)
-    n = int(rng.poisson(26.0 * scenario.days.days))
-    evs = []
-    for _ in range(n):
-        ev = prov.draw_event(rng)
-        ev["t_launch_s"] = float(rng.uniform(0, scenario.days.days * 86_400.0))
-        evs.append(ev)
-    return sorted(evs, key=lambda e: e["t_launch_s"])
+    return [launch_event_from_row(row, rng) for _, row in df.iterrows()]
 
 
 def run_days_task(scenario_json: str, variant: str, replicate: int) -> pa.Table:

@@ -121,35 +121,12 @@ class Detection:
     range_m: float = np.nan
 
 
-def visible(
-    r_obs: np.ndarray, r_p: np.ndarray, diameter: float, radius: float, d_at_1km: float
-) -> np.ndarray:
-    """Observation rule: the particle is sunlit (outside the body's shadow cylinder), the line of
-    sight misses the body (sphere of ``radius``), and its range is within the limiting range.
-
-    Reflected flux goes as d^2 / range^2, so the limiting range scales with the diameter:
-    ``range_max = 1 km * diameter / d_at_1km``.
-    """
-    rel = r_p - r_obs
-    rng = np.linalg.norm(rel, axis=-1)
-    x = r_p[..., 0]
-    perp2 = np.sum(r_p[..., 1:] ** 2, axis=-1)
-    sunlit = (x > 0) | (perp2 > radius**2)
-    # closest approach of the segment obs -> particle to the body centre
-    s = np.clip(-np.sum(r_obs * rel, axis=-1) / np.maximum(rng**2, 1e-12), 0.0, 1.0)
-    closest = np.linalg.norm(r_obs + s[..., None] * rel, axis=-1)
-    clear = closest > radius
-    in_range = rng <= 1000.0 * diameter / d_at_1km
-    return sunlit & clear & in_range
-
-
 def detect(prov: Providers, traj: Trajectory, diameter: float, cfg: MothershipConfig) -> Detection:
     """Phase 1: the mothership's camera images every ``camera_cadence_s`` from launch.
 
     With the environment room's ``observe`` (nadir camera, field of view, brightness limit with
     the Lambert-sphere phase function, eclipse, occultation) the detection is confirmed at the
-    frame where the particle has been seen ``min_track_frames`` times; otherwise the fallback
-    :func:`visible` rule applies at the first frame (see ``prov.sources``)."""
+    frame where the particle has been seen ``min_track_frames`` times."""
     t0 = traj.times[0]
     t_stop = min(traj.t_end, t0 + cfg.detect_window_s)
     times = np.arange(t0 + cfg.camera_cadence_s, t_stop + 1e-9, cfg.camera_cadence_s)
@@ -157,22 +134,19 @@ def detect(prov: Providers, traj: Trajectory, diameter: float, cfg: MothershipCo
         return Detection(False)
     r_p = traj.state_at(times)[:, :3]
     r_m = mothership_state(prov.mu, cfg, times)[:, :3]
-    if prov._observe is not None:
-        res = prov._observe(
-            r_p[None],
-            times,
-            np.ones((1, times.size), dtype=bool),
-            np.array([diameter]),
-            prov.body,
-            prov._obs_config,
-            prov._sun_config,
-        )
-        hits = np.asarray(res["detected"][0], dtype=bool)
-        # confirmed once the camera has seen it in min_track_frames frames
-        count = np.cumsum(hits)
-        vis = count >= cfg.min_track_frames
-    else:
-        vis = visible(r_m, r_p, diameter, prov.radius_ref, cfg.detect_diameter_at_1km_m)
+    res = prov._observe(
+        r_p[None],
+        times,
+        np.ones((1, times.size), dtype=bool),
+        np.array([diameter]),
+        prov.body,
+        prov._obs_config,
+        prov._sun_config,
+    )
+    hits = np.asarray(res["detected"][0], dtype=bool)
+    # confirmed once the camera has seen it in min_track_frames frames
+    count = np.cumsum(hits)
+    vis = count >= cfg.min_track_frames
     if not vis.any():
         return Detection(False)
     k = int(np.argmax(vis))
@@ -372,8 +346,6 @@ def track(
     times = np.arange(t_start, t_stop + 1e-9, cfg.cadence_s)
     if times.size < 3:
         return Tracking(False)
-    if prov._nav is None:
-        return _track_fallback(prov, truth, observer, times, cfg, rng)
     xs = observer.state_at(times)
     xp = truth.state_at(times)
     sig = np.array(
@@ -411,37 +383,6 @@ def track(
         float(np.sqrt(np.trace(res.P_particle[:3, :3]))),
         float(np.sqrt(np.trace(res.P_particle[3:, 3:]))),
     )
-
-
-def _track_fallback(
-    prov: Providers,
-    truth: Trajectory,
-    observer: Trajectory,
-    times: np.ndarray,
-    cfg: TrackingConfig,
-    rng: np.random.Generator,
-) -> Tracking:
-    """Fallback nav rule (labelled ``nav: fallback rule``): batch least-squares covariance of a
-    straight-line fit to k LOS fixes. Position 1-sigma ~ range * sigma_los * sqrt(4/k) across the
-    line of sight; range itself only from the bending of the LOS over the arc, taken as
-    sigma_range = sigma_cross * (flight arc / (k * cadence)). Errors are drawn from these sigmas."""
-    rel = truth.state_at(times)[:, :3] - observer.state_at(times)[:, :3]
-    rng_m = np.linalg.norm(rel, axis=1)
-    k = np.arange(1, times.size + 1, dtype=float)
-    span = np.maximum(times - times[0], cfg.cadence_s)
-    sig_cross = rng_m * cfg.sigma_los_rad * np.sqrt(4.0 / k)
-    sig_range = sig_cross * np.maximum(1.0, 3600.0 / span)
-    sig_pos = np.sqrt(2 * sig_cross**2 + sig_range**2)
-    sig_vel = sig_pos * np.sqrt(12.0 / k) / span
-    ok = (k >= 3) & (sig_pos <= cfg.converge_pos_m)
-    z = rng.standard_normal((times.size, 6))
-    err = np.concatenate(
-        (z[:, :3] * sig_pos[:, None], z[:, 3:] * sig_vel[:, None]), axis=1
-    ) / np.sqrt(3)
-    if not ok.any():
-        return Tracking(False, times=times, err=err)
-    j = int(np.argmax(ok))
-    return Tracking(True, float(times[j]), times, err, float(sig_pos[j]), float(sig_vel[j]))
 
 
 # ----------------------------------------------------------------------------- 4. intercept

@@ -1,9 +1,8 @@
 """The other rooms' pieces, behind one object, with provenance.
 
 :class:`Providers` gives the timeline everything it needs from below (body, propagation, Lambert,
-ejection events, navigation, thrusters, capture envelope). Each piece comes from the owning room's
-module when importable; otherwise from :mod:`ejecta.mission.fallbacks`, and ``sources`` says so
-(for example ``{"capture": "fallback rule"}``). Manifests and reports print ``sources``.
+ejection events, navigation, thrusters, capture envelope), each from the owning room's module;
+``sources`` names what ran with its options, and manifests and reports print it.
 """
 
 from __future__ import annotations
@@ -17,7 +16,6 @@ from typing import Any
 import numpy as np
 
 from ejecta.constants import get_body_constants
-from ejecta.mission import fallbacks as fb
 from ejecta.mission.config import MissionScenario
 
 
@@ -100,50 +98,34 @@ class Providers:
 
     # ---------------------------------------------------------------- resolution
     def _resolve_body(self) -> None:
+        from ejecta.body import Body
+
         name = self.scenario.campaign.body
         consts = get_body_constants(name)
-        try:
-            from ejecta.body import Body
-
-            self.body = Body.default(name)
-            self.brillouin = float(self.body.shape.max_radius)
-            self.sources["body"] = f"ejecta.body.Body.default({name!r})"
-        except (ImportError, AttributeError):
-            self.body = fb.SphereBody(consts)
-            self.brillouin = self.body.max_radius
-            self.sources["body"] = "fallback sphere (volume-equivalent radius)"
+        self.body = Body.default(name)
+        self.brillouin = float(self.body.shape.max_radius)
+        self.sources["body"] = f"ejecta.body.Body.default({name!r})"
         self.mu = float(consts.gm)
         self.radius_ref = float(consts.radius_vol_eq)
         self.spin_rate = float(consts.spin_rate)
 
     def _resolve_propagation(self) -> None:
-        try:
-            from ejecta import dynamics
+        from ejecta import dynamics
 
-            self._propagate = dynamics
-            self.gravity = self.scenario.campaign.gravity
-            try:
-                self.body.gravity_model(self.gravity)
-            except KeyError:
-                if self.gravity != "fast":
-                    raise
-                # the 'fast' model is the gravity room's late addition: harmonics until it lands
-                self.gravity = "harmonics"
-            self.sources["propagation"] = f"ejecta.dynamics (gravity={self.gravity})"
-        except ImportError:
-            self._propagate = None
-            self.sources["propagation"] = "fallback point mass (scipy DOP853, sphere impact)"
+        self._propagate = dynamics
+        self.gravity = self.scenario.campaign.gravity
+        try:
+            self.body.gravity_model(self.gravity)
+        except KeyError as err:
+            raise ValueError(f"campaign.gravity: {err.args[0]}") from None
+        self.sources["propagation"] = f"ejecta.dynamics (gravity={self.gravity})"
 
     def _resolve_lambert(self) -> None:
-        try:
-            from ejecta import lambert
+        from ejecta import lambert
 
-            self._lambert = lambert.solve_batch
-            self._arc_min = getattr(lambert, "arc_min_radius", None)
-            self.sources["lambert"] = "ejecta.lambert.solve_batch"
-        except ImportError:
-            self._lambert = None
-            self.sources["lambert"] = "fallback universal-variable bisection"
+        self._lambert = lambert.solve_batch
+        self._arc_min = lambert.arc_min_radius
+        self.sources["lambert"] = "ejecta.lambert.solve_batch"
         if self.scenario.guidance.method == "surrogate":
             from ejecta.guidance import load_default_surrogate  # errors before work starts
 
@@ -156,77 +138,55 @@ class Providers:
             self.sources["guidance"] = "exact Lambert"
 
     def _resolve_environment(self) -> None:
-        try:
-            from ejecta.environment import sample_launches
+        from ejecta.environment import observation as env_obs
+        from ejecta.environment import sample_launches
+        from ejecta.environment.config import (
+            CameraConfig,
+            ObservationConfig,
+            OrbitConfig,
+            SunConfig,
+        )
 
-            self._environment = sample_launches
-            self.sources["environment"] = (
-                f"ejecta.environment.sample_launches (preset={self.scenario.environment.preset}); "
-                "particle spin: log-uniform 0.05-5 rad/s (assumption)"
-            )
-        except ImportError:
-            self._environment = None
-            self.sources["environment"] = (
-                f"fallback sampler (preset={self.scenario.environment.preset})"
-            )
-        try:
-            from ejecta.environment import observation as env_obs
-            from ejecta.environment.config import (
-                CameraConfig,
-                ObservationConfig,
-                OrbitConfig,
-                SunConfig,
-            )
-
-            ms = self.scenario.mothership
-            # same orbit as ejecta.mission.phases.mothership_state: the environment's in-plane
-            # axes are (-y, -z) for a terminator orbit where ours are (y, z), hence phase 180 deg
-            self._obs_config = ObservationConfig(
-                orbit=OrbitConfig(
-                    radius_m=ms.orbit_radius_m,
-                    normal_from_sun_deg=0.0 if ms.orbit == "terminator" else 90.0,
-                    phase0_deg=180.0 if ms.orbit == "terminator" else 0.0,
-                ),
-                camera=CameraConfig(
-                    cadence_s=ms.camera_cadence_s,
-                    min_diameter_at_ref_m=ms.detect_diameter_at_1km_m,
-                    ref_range_m=1000.0,
-                    min_track_frames=ms.min_track_frames,
-                ),
-            )
-            self._sun_config = SunConfig()
-            self._observe = env_obs.observe
-            self.sources["observation"] = (
-                "ejecta.environment.observe (nadir camera, Lambert-sphere phase, eclipse, "
-                "occultation)"
-            )
-        except ImportError:
-            self._observe = None
-            self.sources["observation"] = (
-                "fallback rule (limiting range ~ diameter, sunlit, unocculted)"
-            )
+        self._environment = sample_launches
+        self.sources["environment"] = (
+            f"ejecta.environment.sample_launches (preset={self.scenario.environment.preset}); "
+            "particle spin: log-uniform 0.05-5 rad/s (assumption)"
+        )
+        ms = self.scenario.mothership
+        # same orbit as ejecta.mission.phases.mothership_state: the environment's in-plane
+        # axes are (-y, -z) for a terminator orbit where ours are (y, z), hence phase 180 deg
+        self._obs_config = ObservationConfig(
+            orbit=OrbitConfig(
+                radius_m=ms.orbit_radius_m,
+                normal_from_sun_deg=0.0 if ms.orbit == "terminator" else 90.0,
+                phase0_deg=180.0 if ms.orbit == "terminator" else 0.0,
+            ),
+            camera=CameraConfig(
+                cadence_s=ms.camera_cadence_s,
+                min_diameter_at_ref_m=ms.detect_diameter_at_1km_m,
+                ref_range_m=1000.0,
+                min_track_frames=ms.min_track_frames,
+            ),
+        )
+        self._sun_config = SunConfig()
+        self._observe = env_obs.observe
+        self.sources["observation"] = (
+            "ejecta.environment.observe (nadir camera, Lambert-sphere phase, eclipse, occultation)"
+        )
 
     def _resolve_nav(self) -> None:
-        try:
-            from ejecta.nav import FILTERS, track
+        from ejecta.nav import FILTERS, track
 
-            name = self.scenario.tracking.filter
-            if name not in FILTERS:
-                raise ValueError(f"tracking.filter must be one of {sorted(FILTERS)}, got {name!r}")
-            self._nav = track
-            self.sources["nav"] = f"ejecta.nav.track (filter={name})"
-        except ImportError:
-            self._nav = None
-            self.sources["nav"] = "fallback rule (batch LOS covariance)"
+        name = self.scenario.tracking.filter
+        if name not in FILTERS:
+            raise ValueError(f"tracking.filter must be one of {sorted(FILTERS)}, got {name!r}")
+        self._nav = track
+        self.sources["nav"] = f"ejecta.nav.track (filter={name})"
 
     def _resolve_thrusters(self) -> None:
+        from ejecta import thrusters as thr
+
         term = self.scenario.terminal
-        try:
-            from ejecta import thrusters as thr
-        except ImportError:
-            self._thrusters = None
-            self.sources["thrusters"] = "fallback ideal rocket"
-            return
         if term.allocator not in thr.ALLOCATORS:
             raise ValueError(
                 f"terminal.allocator must be one of {sorted(thr.ALLOCATORS)}, "
@@ -256,16 +216,12 @@ class Providers:
             self._run_capture = run_capture
             self.sources["capture"] = "ejecta.grappler.run_capture (full MuJoCo simulation)"
             return
-        try:
-            from ejecta.grappler import load_default_envelope
+        from ejecta.grappler import load_default_envelope
 
-            self._envelope = load_default_envelope()
-            meta = getattr(self._envelope, "meta", {}) or {}
-            design = meta.get("design", meta.get("name", "default design"))
-            self.sources["capture"] = f"envelope=ejecta.grappler measured ({design})"
-        except (ImportError, FileNotFoundError, OSError, ValueError):
-            self._envelope = None
-            self.sources["capture"] = "envelope=fallback rule"
+        self._envelope = load_default_envelope()
+        meta = getattr(self._envelope, "meta", {}) or {}
+        design = meta.get("design", meta.get("name", "default design"))
+        self.sources["capture"] = f"envelope=ejecta.grappler measured ({design})"
 
     # ---------------------------------------------------------------- services
     def surface_radius(self, r_N: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -273,8 +229,6 @@ class Providers:
 
         A 2-degree latitude/longitude table of ``body.surface_point`` built once per process; the
         largest of the 4 surrounding nodes is returned (conservative for clearance tests)."""
-        if not hasattr(self.body, "surface_point"):
-            return np.full(len(r_N), self.radius_ref)
         if self._surface_grid is None:
             lat = np.linspace(-90.0, 90.0, 91)
             lon = np.linspace(-180.0, 180.0, 181)
@@ -320,33 +274,28 @@ class Providers:
     ) -> Trajectory:
         """Truth propagation of one body from ``(r0, v0)`` at ``t0`` for up to ``t_max`` [s],
         sampled every ``dt`` [s], stopping at impact or escape."""
-        if self._propagate is not None:
-            dyn = self._propagate
-            n = max(2, int(np.ceil(t_max / dt)) + 1)
-            grid = t0 + np.linspace(0.0, t_max, n)
-            res = dyn.propagate_batch(
-                self.body,
-                r0[None, :],
-                v0[None, :],
-                t0 + t_max,
-                gravity=self.gravity,
-                t0=t0,
-                escape_radius=self.escape_radius(),
-                output_times=grid,
-            )
-            valid = np.asarray(res.valid[0], dtype=bool) & (grid <= res.t_end[0])
-            times = grid[valid]
-            states = np.asarray(res.states[0])[valid]
-            t_end = float(res.t_end[0])
-            if times.size == 0 or t_end > times[-1] + 1e-9:
-                end = np.concatenate((res.r_end_N[0], res.v_end_N[0]))
-                times = np.append(times, t_end)
-                states = np.vstack((states.reshape(-1, 6), end))
-            return Trajectory(times, states, int(res.outcome[0]))
-        times, states, outcome = fb.propagate_point_mass(
-            self.mu, r0, v0, t0, t_max, dt, self.radius_ref, self.escape_radius()
+        dyn = self._propagate
+        n = max(2, int(np.ceil(t_max / dt)) + 1)
+        grid = t0 + np.linspace(0.0, t_max, n)
+        res = dyn.propagate_batch(
+            self.body,
+            r0[None, :],
+            v0[None, :],
+            t0 + t_max,
+            gravity=self.gravity,
+            t0=t0,
+            escape_radius=self.escape_radius(),
+            output_times=grid,
         )
-        return Trajectory(times, states, outcome)
+        valid = np.asarray(res.valid[0], dtype=bool) & (grid <= res.t_end[0])
+        times = grid[valid]
+        states = np.asarray(res.states[0])[valid]
+        t_end = float(res.t_end[0])
+        if times.size == 0 or t_end > times[-1] + 1e-9:
+            end = np.concatenate((res.r_end_N[0], res.v_end_N[0]))
+            times = np.append(times, t_end)
+            states = np.vstack((states.reshape(-1, 6), end))
+        return Trajectory(times, states, int(res.outcome[0]))
 
     def lambert(
         self,
@@ -390,56 +339,34 @@ class Providers:
         self, r1: np.ndarray, r2: np.ndarray, tof: np.ndarray, prograde: bool
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         self.counters["exact"] += len(r1)
-        if self._lambert is not None:
-            v1, v2, status = self._lambert(self.mu, r1, r2, tof, prograde=prograde)
-            return np.asarray(v1), np.asarray(v2), np.asarray(status)
-        return fb.lambert_universal(self.mu, r1, r2, tof, prograde=prograde)
+        v1, v2, status = self._lambert(self.mu, r1, r2, tof, prograde=prograde)
+        return np.asarray(v1), np.asarray(v2), np.asarray(status)
 
     def arc_min_radius(
         self, r1: np.ndarray, v1: np.ndarray, r2: np.ndarray, tof: np.ndarray
     ) -> np.ndarray:
         """Smallest two-body radius along each arc r1 -> r2 leaving with v1 [m]."""
-        if self._arc_min is not None:
-            ok = np.isfinite(v1).all(axis=1) & (np.linalg.norm(v1, axis=1) > 0)
-            out = np.minimum(np.linalg.norm(r1, axis=1), np.linalg.norm(r2, axis=1))
-            if ok.any():
-                res = self._arc_min(self.mu, r1[ok], v1[ok], np.asarray(tof)[ok], r2[ok])
-                out[ok] = np.asarray(res[0])
-            return out
-        return fb.arc_min_radius_kepler(self.mu, r1, v1, r2)
+        ok = np.isfinite(v1).all(axis=1) & (np.linalg.norm(v1, axis=1) > 0)
+        out = np.minimum(np.linalg.norm(r1, axis=1), np.linalg.norm(r2, axis=1))
+        if ok.any():
+            res = self._arc_min(self.mu, r1[ok], v1[ok], np.asarray(tof)[ok], r2[ok])
+            out[ok] = np.asarray(res[0])
+        return out
 
     def draw_event(self, rng: np.random.Generator) -> dict:
         """One ejected particle with its inertial launch state ``r0_N``, ``v0_N`` at
         ``t_launch_s``: a particle drawn uniformly from the environment's launches of a quarter
         day (so bursts weigh by their size), seeded from ``rng``."""
-        if self._environment is not None:
-            preset = self.scenario.environment.preset
-            for _ in range(100):
-                seed = int(rng.integers(0, 2**62))
-                df = self._environment(preset, 0.25, seed, body=self.body)
-                if len(df):
-                    break
-            else:  # pragma: no cover - a quarter day without launches 100 times running
-                raise RuntimeError("the environment produced no launches in 25 days")
-            row = df.iloc[int(rng.integers(0, len(df)))]
-            return launch_event_from_row(row, rng)
-        consts = get_body_constants(self.scenario.campaign.body)
-        ev = fb.sample_launch_fallback(self.scenario.environment.preset, rng, consts)
-        # launch site: the Sun is along +x_N, so local solar time fixes the inertial azimuth
-        phi_n = np.radians((ev["lst_h"] - 12.0) * 15.0)
-        lat = ev["lat_rad"]
-        up = np.array([np.cos(lat) * np.cos(phi_n), np.cos(lat) * np.sin(phi_n), np.sin(lat)])
-        r0 = self.radius_ref * up
-        east = np.array([-np.sin(phi_n), np.cos(phi_n), 0.0])
-        north = np.cross(up, east)
-        c, s = np.cos(ev["cone_rad"]), np.sin(ev["cone_rad"])
-        d = c * up + s * (np.cos(ev["azimuth_rad"]) * east + np.sin(ev["azimuth_rad"]) * north)
-        v_rel = ev["speed_m_s"] * d
-        omega = np.array([0.0, 0.0, self.spin_rate])
-        v0 = v_rel + np.cross(omega, r0)
-        ev["r0_N"] = r0 + 0.05 * up  # start 5 cm above the surface so the impact event is clean
-        ev["v0_N"] = v0
-        return ev
+        preset = self.scenario.environment.preset
+        for _ in range(100):
+            seed = int(rng.integers(0, 2**62))
+            df = self._environment(preset, 0.25, seed, body=self.body)
+            if len(df):
+                break
+        else:  # pragma: no cover - a quarter day without launches 100 times running
+            raise RuntimeError("the environment produced no launches in 25 days")
+        row = df.iloc[int(rng.integers(0, len(df)))]
+        return launch_event_from_row(row, rng)
 
     def capture(
         self,
@@ -452,8 +379,8 @@ class Providers:
         """Capture decision from the relative state at contact.
 
         With the grappler's measured envelope the capture probability p (measured fraction,
-        interpolated) decides by a Bernoulli draw; with the full MuJoCo model one simulation runs;
-        otherwise the fallback rule."""
+        interpolated) decides by a Bernoulli draw; with the full MuJoCo model one simulation
+        runs."""
         if self._envelope is not None:
             p = float(
                 np.asarray(
@@ -461,37 +388,24 @@ class Providers:
                 ).ravel()[0]
             )
             return bool(rng.random() < p)
-        if self._run_capture is not None:
-            res = self._run_capture(
-                rock_size=float(np.clip(diameter, 0.005, 0.15)),
-                offset=offset_m,
-                spin=spin,
-                rel_speed=closing_speed,
-                seed=int(rng.integers(0, 2**31)),
-            )
-            return bool(res["captured"])
-        return bool(
-            fb.capture_rule(
-                np.array([offset_m]),
-                np.array([closing_speed]),
-                np.array([spin]),
-                np.array([diameter]),
-            )[0]
+        res = self._run_capture(
+            rock_size=float(np.clip(diameter, 0.005, 0.15)),
+            offset=offset_m,
+            spin=spin,
+            rel_speed=closing_speed,
+            seed=int(rng.integers(0, 2**31)),
         )
+        return bool(res["captured"])
 
     def n_thrusters(self) -> int:
         """Number of thrusters in the layout (for a random single failure)."""
-        if self._thrusters is not None:
-            return int(self._thrusters[1].n)
-        return 9
+        return int(self._thrusters[1].n)
 
     def best_attitude(self, failed: int = -1) -> tuple[np.ndarray, float]:
         """Body direction along which the layout delivers a torque-free force most efficiently,
         and that efficiency (|net force| / sum of thrusts); the craft turns this axis along a
         burn whose attitude is free. Searched over the thrust axes and 26 cube directions;
-        cached per failed thruster. (1, 0, 0) and 1.0 without the thrusters module."""
-        if self._thrusters is None:
-            return np.array([1.0, 0.0, 0.0]), 1.0
+        cached per failed thruster."""
         if failed not in self._best_dir:
             plan_fn, layout = self._thrusters
             cube = np.array(
@@ -543,39 +457,29 @@ class Providers:
         dv_vec_body = np.asarray(dv_vec_body, dtype=float)
         dv = float(np.linalg.norm(dv_vec_body))
         term = self.scenario.terminal
-        if self._thrusters is not None:
-            plan_fn, layout = self._thrusters
-            plan = plan_fn(
-                layout,
-                dv_vec_body,
-                mass_kg,
-                term.isp_s,
-                allocator=term.allocator,
-                failed=None if failed < 0 else failed,
-            )
-            if not plan.feasible:
-                return {
-                    "dv_achieved": np.zeros(3),
-                    "dv_cost_m_s": 0.0,
-                    "impulse_n_s": 0.0,
-                    "propellant_kg": 0.0,
-                    "feasible": False,
-                }
-            eff = max(float(plan.efficiency), 1e-12)
+        plan_fn, layout = self._thrusters
+        plan = plan_fn(
+            layout,
+            dv_vec_body,
+            mass_kg,
+            term.isp_s,
+            allocator=term.allocator,
+            failed=None if failed < 0 else failed,
+        )
+        if not plan.feasible:
             return {
-                "dv_achieved": dv_vec_body.copy(),
-                "dv_cost_m_s": dv / eff,
-                "impulse_n_s": float(plan.total_impulse_n_s),
-                "propellant_kg": float(plan.propellant_kg),
-                "feasible": True,
+                "dv_achieved": np.zeros(3),
+                "dv_cost_m_s": 0.0,
+                "impulse_n_s": 0.0,
+                "propellant_kg": 0.0,
+                "feasible": False,
             }
-        eff = 1.0 if failed < 0 else 0.8
-        prop = fb.propellant_ideal(dv, mass_kg, term.isp_s, eff)
+        eff = max(float(plan.efficiency), 1e-12)
         return {
             "dv_achieved": dv_vec_body.copy(),
             "dv_cost_m_s": dv / eff,
-            "impulse_n_s": mass_kg * dv / eff,
-            "propellant_kg": prop,
+            "impulse_n_s": float(plan.total_impulse_n_s),
+            "propellant_kg": float(plan.propellant_kg),
             "feasible": True,
         }
 

@@ -1,6 +1,6 @@
 """HTML report (and PNG figures) of a campaign folder: ``ejecta report DIR``.
 
-Contents: provenance of every model (which room's code ran, which stand-ins), success rate with
+Contents: provenance of every model (which room's code ran, with its options), success rate with
 its Wilson 95 % interval, failure reasons, Delta-v per phase, success against particle speed and
 size, expected samples and sample mass per week, the timeline of one representative attempt and
 an interactive 3D plotly view of its trajectories (re-run from the manifest's seed: attempts are
@@ -160,7 +160,6 @@ def write_report(
     div3d = fig3d.to_html(full_html=False, include_plotlyjs=False, div_id="trajectory-3d")
 
     providers = manifest.get("providers", {})
-    fallbacks = [f"{k}: {v}" for k, v in providers.items() if "fallback" in v]
     reasons = df["failure_reason"].replace("", "success").value_counts()
     phase_rows = []
     for name, col in pm.PHASE_DV.items():
@@ -182,7 +181,7 @@ def write_report(
 <style>
 body {{ font-family: sans-serif; max-width: 1000px; margin: 1em auto; color: #222; }}
 table.kv th {{ text-align: left; padding-right: 1em; vertical-align: top; }}
-.fallback {{ color: #a40; }} img {{ max-width: 100%; }}
+img {{ max-width: 100%; }}
 #headline {{ font-size: 1.3em; }}
 </style></head>
 <body>
@@ -192,11 +191,6 @@ particle and docked ({k}/{n}); Wilson 95% interval
 <span id="success-ci">[{100 * lo:.1f}%, {100 * hi:.1f}%]</span>. Campaign status: {status}.</p>
 <h2>Provenance</h2>
 {_table([(k_, v_) for k_, v_ in providers.items()])}
-<p class="fallback">{
-        "<br>".join(html.escape(f) for f in fallbacks)
-        if fallbacks
-        else "No stand-in models: every phase ran the owning room's code."
-    }</p>
 {
         _table(
             [
