@@ -89,9 +89,6 @@ def _kepler_chi(
             chi = smu * dt / r0n
     else:
         chi = smu * dt / r0n
-    c = 0.5
-    s = 1.0 / 6.0
-    r = r0n
     n = 5.0
     one_m_ar0 = 1.0 - alpha * r0n
     if dt >= 0.0:

@@ -19,6 +19,7 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 
+from ejecta.environment import sample_launches
 from ejecta.mission import phases as ph
 from ejecta.mission.attempt import run_attempt
 from ejecta.mission.campaign import preflight, rows_to_table, single_threaded
@@ -59,7 +60,7 @@ def launches_for(scenario: MissionScenario, replicate: int) -> list[dict]:
     """All particles launched in ``days.days`` days for ``replicate``, in launch order."""
     prov = get_providers(scenario)
     seed = int(case_seed(scenario.campaign.seed, replicate, 0).generate_state(1)[0])
-    df = prov._environment(scenario.environment.preset, scenario.days.days, seed, body=prov.body)
+    df = sample_launches(scenario.environment.preset, scenario.days.days, seed, body=prov.body)
     rng = case_rng(scenario.campaign.seed, replicate, 2)
     return [launch_event_from_row(row, rng) for _, row in df.iterrows()]
 

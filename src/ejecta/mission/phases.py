@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ejecta.environment.observation import observe
 from ejecta.mission.config import (
     FleetConfig,
     GuidanceConfig,
@@ -26,6 +27,7 @@ from ejecta.mission.config import (
     TrackingConfig,
 )
 from ejecta.mission.providers import Providers, Trajectory
+from ejecta.nav import track as nav_track
 
 #: The fixed list of failure reasons (issue 9); ``""`` means success.
 FAILURE_REASONS: tuple[str, ...] = (
@@ -134,7 +136,7 @@ def detect(prov: Providers, traj: Trajectory, diameter: float, cfg: MothershipCo
         return Detection(False)
     r_p = traj.state_at(times)[:, :3]
     r_m = mothership_state(prov.mu, cfg, times)[:, :3]
-    res = prov._observe(
+    res = observe(
         r_p[None],
         times,
         np.ones((1, times.size), dtype=bool),
@@ -356,7 +358,7 @@ def track(
     )
     P0 = np.diag(sig**2)
     x0 = np.concatenate((xs[0], xp[0])) + sig * rng.standard_normal(12)
-    res = prov._nav(
+    res = nav_track(
         xs,
         xp,
         times,

@@ -15,8 +15,11 @@ from typing import Any
 
 import numpy as np
 
+from ejecta import dynamics, lambert
 from ejecta.constants import get_body_constants
+from ejecta.environment import sample_launches
 from ejecta.mission.config import MissionScenario
+from ejecta.nav import FILTERS
 
 
 @dataclass
@@ -71,15 +74,9 @@ class Providers:
     brillouin: float = 0.0
     spin_rate: float = 0.0
     gravity: str = ""
-    _lambert: Any = None
-    _arc_min: Any = None
     _surrogate: Any = None
-    _propagate: Any = None
     _envelope: Any = None
     _thrusters: Any = None
-    _nav: Any = None
-    _environment: Any = None
-    _observe: Any = None
     _obs_config: Any = None
     _sun_config: Any = None
     _surface_grid: Any = None
@@ -110,9 +107,6 @@ class Providers:
         self.spin_rate = float(consts.spin_rate)
 
     def _resolve_propagation(self) -> None:
-        from ejecta import dynamics
-
-        self._propagate = dynamics
         self.gravity = self.scenario.campaign.gravity
         try:
             self.body.gravity_model(self.gravity)
@@ -121,10 +115,6 @@ class Providers:
         self.sources["propagation"] = f"ejecta.dynamics (gravity={self.gravity})"
 
     def _resolve_lambert(self) -> None:
-        from ejecta import lambert
-
-        self._lambert = lambert.solve_batch
-        self._arc_min = lambert.arc_min_radius
         self.sources["lambert"] = "ejecta.lambert.solve_batch"
         if self.scenario.guidance.method == "surrogate":
             from ejecta.guidance import load_default_surrogate  # errors before work starts
@@ -138,8 +128,6 @@ class Providers:
             self.sources["guidance"] = "exact Lambert"
 
     def _resolve_environment(self) -> None:
-        from ejecta.environment import observation as env_obs
-        from ejecta.environment import sample_launches
         from ejecta.environment.config import (
             CameraConfig,
             ObservationConfig,
@@ -147,7 +135,6 @@ class Providers:
             SunConfig,
         )
 
-        self._environment = sample_launches
         self.sources["environment"] = (
             f"ejecta.environment.sample_launches (preset={self.scenario.environment.preset}); "
             "particle spin: log-uniform 0.05-5 rad/s (assumption)"
@@ -169,18 +156,14 @@ class Providers:
             ),
         )
         self._sun_config = SunConfig()
-        self._observe = env_obs.observe
         self.sources["observation"] = (
             "ejecta.environment.observe (nadir camera, Lambert-sphere phase, eclipse, occultation)"
         )
 
     def _resolve_nav(self) -> None:
-        from ejecta.nav import FILTERS, track
-
         name = self.scenario.tracking.filter
         if name not in FILTERS:
             raise ValueError(f"tracking.filter must be one of {sorted(FILTERS)}, got {name!r}")
-        self._nav = track
         self.sources["nav"] = f"ejecta.nav.track (filter={name})"
 
     def _resolve_thrusters(self) -> None:
@@ -274,10 +257,9 @@ class Providers:
     ) -> Trajectory:
         """Truth propagation of one body from ``(r0, v0)`` at ``t0`` for up to ``t_max`` [s],
         sampled every ``dt`` [s], stopping at impact or escape."""
-        dyn = self._propagate
         n = max(2, int(np.ceil(t_max / dt)) + 1)
         grid = t0 + np.linspace(0.0, t_max, n)
-        res = dyn.propagate_batch(
+        res = dynamics.propagate_batch(
             self.body,
             r0[None, :],
             v0[None, :],
@@ -339,7 +321,7 @@ class Providers:
         self, r1: np.ndarray, r2: np.ndarray, tof: np.ndarray, prograde: bool
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         self.counters["exact"] += len(r1)
-        v1, v2, status = self._lambert(self.mu, r1, r2, tof, prograde=prograde)
+        v1, v2, status = lambert.solve_batch(self.mu, r1, r2, tof, prograde=prograde)
         return np.asarray(v1), np.asarray(v2), np.asarray(status)
 
     def arc_min_radius(
@@ -349,7 +331,7 @@ class Providers:
         ok = np.isfinite(v1).all(axis=1) & (np.linalg.norm(v1, axis=1) > 0)
         out = np.minimum(np.linalg.norm(r1, axis=1), np.linalg.norm(r2, axis=1))
         if ok.any():
-            res = self._arc_min(self.mu, r1[ok], v1[ok], np.asarray(tof)[ok], r2[ok])
+            res = lambert.arc_min_radius(self.mu, r1[ok], v1[ok], np.asarray(tof)[ok], r2[ok])
             out[ok] = np.asarray(res[0])
         return out
 
@@ -360,7 +342,7 @@ class Providers:
         preset = self.scenario.environment.preset
         for _ in range(100):
             seed = int(rng.integers(0, 2**62))
-            df = self._environment(preset, 0.25, seed, body=self.body)
+            df = sample_launches(preset, 0.25, seed, body=self.body)
             if len(df):
                 break
         else:  # pragma: no cover - a quarter day without launches 100 times running
