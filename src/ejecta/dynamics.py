@@ -4,8 +4,9 @@ Equations of motion (see :mod:`ejecta.core.integrators` for the formulas) in the
 inertial frame N (``frame="inertial"``, the default) or in the body-fixed rotating frame B
 (``frame="rotating"``), under any gravity model of the body (evaluated in B through the model's
 numba kernel), the body's spin (uniform, optionally with the spin-up ``spin_accel``), and optionally
-solar radiation pressure on a sphere and the solar tide, with the Sun from the body's heliocentric
-orbit (:mod:`ejecta.ephemeris`).
+solar radiation pressure on a sphere (switched off in the body's shadow), the pressure of the
+body's thermal emission, and the solar tide, with the Sun from the body's heliocentric orbit
+(:mod:`ejecta.ephemeris`).
 
 Events: impact on the polyhedral surface (landing facet, planetocentric latitude/longitude, time
 located on the dense output), escape (positive two-body energy beyond ``escape_radius``), end
@@ -33,7 +34,9 @@ import numpy as np
 
 from ejecta.constants._body import AU, C_LIGHT, GM_SUN, SOLAR_FLUX_1AU
 from ejecta.core import integrators as _integ_template
+from ejecta.core import perturbations as _pert
 from ejecta.core import surface as _surface
+from ejecta.core.thermal_emission import thermal_table
 from ejecta.kernel_binding import bind_gravity_kernel
 
 __all__ = [
@@ -41,6 +44,7 @@ __all__ = [
     "PropagationResult",
     "SolarRadiationPressure",
     "Status",
+    "ThermalEmission",
     "eom",
     "integrator_for",
     "is_inside",
@@ -84,11 +88,15 @@ class SolarRadiationPressure:
     cr : float
         Radiation-pressure coefficient, 1 <= Cr <= 2 (1: black body, the default; Bennu's
         particles are dark, albedo ~0.044).
+    shadow : bool
+        No SRP inside the body's cylindrical shadow (radius: the body's volume-equivalent
+        radius). Default True.
     """
 
     diameter: Any
     density: Any
     cr: float = 1.0
+    shadow: bool = True
 
     def k_1au(self, n: int) -> np.ndarray:
         """SRP acceleration at 1 au for n particles -> (n,) [m/s^2]."""
@@ -101,6 +109,56 @@ class SolarRadiationPressure:
         if not (1.0 <= self.cr <= 2.0):
             raise ValueError(f"srp.cr must lie in [1, 2], got {self.cr}")
         return self.cr * (SOLAR_FLUX_1AU / C_LIGHT) * 3.0 / (2.0 * rho * d)
+
+
+@dataclass(frozen=True)
+class ThermalEmission:
+    """Pressure of the body's thermal-infrared emission on the particles (McMahon et al. 2020,
+    JGR Planets, doi 10.1029/2019JE006229): a zero-thermal-inertia Lambertian sphere
+    (:mod:`ejecta.core.thermal_emission`). Needs ``srp`` (it uses the particles' area-to-mass
+    ratio); near Bennu's sunlit surface it is about as strong as the direct sunlight and points
+    outwards.
+
+    Parameters
+    ----------
+    bond_albedo : float, optional
+        Bond albedo of the body in [0, 1); default ``body.constants.bond_albedo``.
+    radius : float, optional
+        Radius of the emitting sphere [m]; default the body's volume-equivalent radius.
+    q_ir : float
+        Particles' absorption efficiency in the thermal infrared, in [0, 2] (1: black).
+    """
+
+    bond_albedo: float | None = None
+    radius: float | None = None
+    q_ir: float = 1.0
+
+    def pert_terms(self, body: Any, cr: float) -> tuple[float, float]:
+        """(eta, radius) for the integrator: eta = (q_ir / Cr) (1 - A)."""
+        albedo = float(body.constants.bond_albedo if self.bond_albedo is None else self.bond_albedo)
+        radius = float(body.constants.radius_vol_eq if self.radius is None else self.radius)
+        if not 0.0 <= albedo < 1.0:
+            raise ValueError(f"thermal.bond_albedo must lie in [0, 1), got {albedo}")
+        if not (radius > 0.0 and math.isfinite(radius)):
+            raise ValueError(f"thermal.radius must be a positive length [m], got {radius}")
+        if not 0.0 <= self.q_ir <= 2.0:
+            raise ValueError(f"thermal.q_ir must lie in [0, 2], got {self.q_ir}")
+        return self.q_ir / cr * (1.0 - albedo), radius
+
+
+def _pert_vector(
+    body: Any, srp: SolarRadiationPressure | None, thermal: ThermalEmission | None
+) -> np.ndarray:
+    eta, r_th, r_sh = 0.0, 0.0, 0.0
+    table = None
+    if srp is not None and srp.shadow:
+        r_sh = float(body.constants.radius_vol_eq)
+    if thermal is not None:
+        if srp is None:
+            raise ValueError("thermal emission needs srp (the particles' diameter and density)")
+        eta, r_th = thermal.pert_terms(body, srp.cr)
+        table = thermal_table()
+    return _pert.pert_vector(GM_SUN, eta, r_th, r_sh, table)
 
 
 @dataclass
@@ -349,6 +407,7 @@ def propagate_batch(
     escape_radius: float | None = None,
     output_times: Any = None,
     *,
+    thermal: ThermalEmission | dict | bool | None = None,
     frame: str = "inertial",
     atol: Any = None,
     spin_accel: float | None = None,
@@ -379,9 +438,12 @@ def propagate_batch(
     rtol : float
         Relative tolerance, in (1e-14, 1e-3].
     srp : SolarRadiationPressure or dict(diameter=..., density=..., cr=...), optional
-        Solar radiation pressure on spheres (per-particle diameter [m] and density [kg/m^3]).
+        Solar radiation pressure on spheres (per-particle diameter [m] and density [kg/m^3]),
+        off in the body's shadow unless ``shadow=False``.
     tide : bool
         Include the solar tide.
+    thermal : ThermalEmission, dict, True or None
+        Pressure of the body's thermal emission (True: ``ThermalEmission()``); needs ``srp``.
     escape_radius : float, optional
         [m]; default 10 Brillouin radii (10 * shape.max_radius).
     output_times : (T,) array, optional
@@ -473,6 +535,13 @@ def propagate_batch(
     if isinstance(srp, dict):
         srp = SolarRadiationPressure(**srp)
     k_srp = np.zeros(n) if srp is None else np.ascontiguousarray(srp.k_1au(n))
+    if thermal is True:
+        thermal = ThermalEmission()
+    elif thermal is False:
+        thermal = None
+    elif isinstance(thermal, dict):
+        thermal = ThermalEmission(**thermal)
+    pert = _pert_vector(body, srp, thermal)
     need_sun = srp is not None or bool(tide)
     st, sr, sv = _sun(body, float(t0a.min()), float(tmax.max()), epoch_tdb, orbit, need_sun)
 
@@ -507,7 +576,7 @@ def propagate_batch(
 
     integ = integrator_for(model.kernel)
     args = (
-        x0, t0a, tmax, fr, w0, wdot, model.kernel_data, mu, k_srp, bool(tide), GM_SUN,
+        x0, t0a, tmax, fr, w0, wdot, model.kernel_data, mu, k_srp, bool(tide), pert,
         st, sr, sv, bool(surface), sg, float(surface_tol), float(sample_len),
         float(escape_radius), float(rtol), atol_a, float(h_max), int(max_steps), out_t,
         outcome, t_end, x_end, r_end_b, facet, max_r, revs, traj, valid, nsteps, status,
@@ -574,6 +643,8 @@ def propagate_batch(
             "atol": atol_a.tolist(),
             "escape_radius": float(escape_radius),
             "srp": srp is not None,
+            "srp_shadow": srp is not None and srp.shadow,
+            "thermal": thermal is not None,
             "tide": bool(tide),
         },
     )
@@ -671,13 +742,21 @@ def eom(
     tide: bool = False,
     epoch_tdb: float | None = None,
     spin_accel: float | None = None,
+    srp: SolarRadiationPressure | None = None,
+    thermal: ThermalEmission | None = None,
 ) -> Any:
     """Right-hand side ``f(t, y) -> (6,)`` in plain Python for SciPy's ``solve_ivp``.
 
     Same equations as the numba integrator (module docstring of :mod:`ejecta.core.integrators`),
     gravity through the model's Python ``acceleration`` method; the anchor of the benchmarks and
-    an independent check in the tests.
+    an independent check in the tests. ``srp`` (one particle) sets ``srp_k_1au`` and the
+    shadow; ``thermal`` adds the body's thermal emission (through the numba kernel
+    :func:`ejecta.core.perturbations.add_thermal`).
     """
+    pert = _pert_vector(body, srp, thermal)
+    if srp is not None:
+        srp_k_1au = float(srp.k_1au(1)[0])
+    r_sh = float(pert[_pert.PERT_SHADOW_RADIUS])
     model = _gravity_of(body, gravity)
     w0 = float(body.spin_rate)
     wdot = float(getattr(body, "spin_accel", 0.0) if spin_accel is None else spin_accel)
@@ -705,7 +784,12 @@ def eom(
             d = np.linalg.norm(rs)
             if srp_k_1au:
                 g = rn - rs
-                ap += srp_k_1au * (AU / d) ** 2 * g / np.linalg.norm(g)
+                along = rn @ rs / d
+                shaded = r_sh > 0 and along < 0 and rn @ rn - along**2 < r_sh**2
+                if not shaded:
+                    ap += srp_k_1au * (AU / d) ** 2 * g / np.linalg.norm(g)
+                if thermal is not None:
+                    _pert.add_thermal(rn, rs, srp_k_1au, AU, pert, ap)
             if tide:
                 sh = rs / d
                 ap += GM_SUN / d**3 * (3.0 * (sh @ rn) * sh - rn)

@@ -68,9 +68,10 @@ def test_rhs_adds_srp_and_tide(sphere_body):
     st, sr, sv = E.sun_table(BENNU, 0.0, 7200.0)
     y = np.array([[310.0, -20.0, 40.0, 0.01, 0.02, 0.0]])
     t = np.array([1800.0])
-    base = integ.rhs_batch(t, y, 0, 0.0, 0.0, model.kernel_data, 0.0, False, GM_SUN, st, sr, sv)
+    pert = P.pert_vector(GM_SUN)
+    base = integ.rhs_batch(t, y, 0, 0.0, 0.0, model.kernel_data, 0.0, False, pert, st, sr, sv)
     k = 2e-7
-    both = integ.rhs_batch(t, y, 0, 0.0, 0.0, model.kernel_data, k, True, GM_SUN, st, sr, sv)
+    both = integ.rhs_batch(t, y, 0, 0.0, 0.0, model.kernel_data, k, True, pert, st, sr, sv)
     rs = E.sun_state_n(BENNU, 1800.0)[0][0]
     ref = np.zeros(3)
     P.add_srp(y[0, :3], rs, k, AU, ref)

@@ -151,3 +151,35 @@ def test_observe_hand_built_particles():
     # a one-frame track is too short
     v1 = np.array([[True, False, False]])
     assert not observe(traj[:1], t, v1, np.array([0.05]), body, cfg, sun)["observed"][0]
+
+
+def test_monitoring_windows_gate_the_frames():
+    """Windows of 3 frames every 10 frames: only those frames image; a track cannot span a
+    gap; inconsistent windows are refused with a message that names them."""
+    cam = CameraConfig(
+        cadence_s=300.0, min_track_frames=2, monitoring_window_s=900.0, monitoring_period_s=3000.0
+    )
+    t = 300.0 * np.arange(30)
+    on = cam.imaging(t)
+    assert on.sum() == 9
+    np.testing.assert_array_equal(np.flatnonzero(on), [0, 1, 2, 10, 11, 12, 20, 21, 22])
+    shifted = cam.model_copy(update={"monitoring_phase_s": 600.0}).imaging(t)
+    np.testing.assert_array_equal(np.flatnonzero(shifted)[:3], [2, 3, 4])
+    assert CameraConfig().imaging(t).all()
+    # a particle held in view through all 30 frames: its longest track is one window
+    body = default_body()
+    sun = SunConfig()
+    cfg = ObservationConfig(orbit=OrbitConfig(radius_m=1500.0), camera=cam)
+    ship = Mothership(body, cfg.orbit, sun)
+    r_c = ship.position_N(t)
+    s = sun_direction_N(t, body, sun)
+    u = r_c / np.linalg.norm(r_c, axis=1, keepdims=True)
+    traj = (400.0 * np.cross(s, u))[None]
+    ob = observe(traj, t, np.ones((1, 30), bool), np.array([0.05]), body, cfg, sun)
+    assert ob["frames_detected"][0] == 9 and ob["longest_track"][0] == 3 and ob["observed"][0]
+    with pytest.raises(ValueError, match="give both"):
+        CameraConfig(monitoring_window_s=900.0)
+    with pytest.raises(ValueError, match="exceeds"):
+        CameraConfig(monitoring_window_s=900.0, monitoring_period_s=600.0)
+    with pytest.raises(ValueError, match="nothing could be observed"):
+        CameraConfig(min_track_frames=6, monitoring_window_s=900.0, monitoring_period_s=3000.0)

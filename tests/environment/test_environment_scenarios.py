@@ -48,6 +48,28 @@ def test_bad_scenario_key_is_named(tmp_path):
         load_scenario(p)
 
 
+def test_partial_tables_keep_the_preset_defaults(tmp_path):
+    """A scenario that sets one dynamics or camera key keeps the preset's other defaults; a
+    merge that breaks a cross-field rule is refused with the rule's message."""
+    from ejecta.environment.population import scenario_dynamics, scenario_observation
+
+    p = tmp_path / "partial.toml"
+    p.write_text(
+        "[environment]\npreset = 'literature'\n[environment.dynamics]\nt_max_s = 3600.0\n"
+        "[environment.observation.camera]\nfov_deg = [20.0, 15.0]\n"
+    )
+    sc = load_scenario(p)
+    dyn = scenario_dynamics(sc)
+    assert dyn.t_max_s == 3600.0 and dyn.srp and dyn.thermal_emission
+    cam = scenario_observation(sc).camera
+    assert cam.fov_deg == (20.0, 15.0)
+    assert cam.monitoring_window_s == 3 * 3600.0 and cam.min_track_frames == 12
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[environment]\npreset = 'literature'\n[environment.dynamics]\nsrp = false\n")
+    with pytest.raises(ValueError, match="thermal_emission needs srp"):
+        scenario_dynamics(load_scenario(bad))
+
+
 def test_cli_run_acceptance_interface(tmp_path):
     out = tmp_path / "run"
     r = CliRunner().invoke(

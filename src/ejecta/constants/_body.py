@@ -51,6 +51,8 @@ class BodyConstants:
         Prime meridian W = w0 + w_dot d + w_ddot d^2 [deg], d in days from J2000 TDB.
     orbit_a_au, orbit_e, orbit_i_deg : float
         Heliocentric osculating semi-major axis [au], eccentricity, inclination [deg].
+    bond_albedo : float
+        Bolometric Bond albedo (sets the body's thermal emission); 0 if unknown.
     sources : dict
         Quantity name -> citation.
     """
@@ -71,6 +73,7 @@ class BodyConstants:
     orbit_a_au: float = 1.0
     orbit_e: float = 0.0
     orbit_i_deg: float = 0.0
+    bond_albedo: float = 0.0
     sources: dict[str, str] = field(default_factory=dict)
 
     @property

@@ -33,6 +33,7 @@ BENNU = BodyConstants(
     orbit_a_au=1.1264,
     orbit_e=0.20375,
     orbit_i_deg=6.035,
+    bond_albedo=0.016,  # +- 0.002
     sources={
         "gm": _SCHEERES,
         "density": _SCHEERES,
@@ -44,6 +45,7 @@ BENNU = BodyConstants(
         "pole": _PCK,
         "prime_meridian": _PCK,
         "orbit": "JPL Small-Body Database, 101955 Bennu",
+        "bond_albedo": "DellaGiustina et al. 2019, Nature Astronomy, doi:10.1038/s41550-019-0731-1",
     },
 )
 

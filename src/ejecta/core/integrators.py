@@ -10,14 +10,18 @@ Equations of motion, state ``y = (r, v)`` [m, m/s]:
 
 * frame 0, inertial N (body-centred, non-rotating, = B at t = 0)::
 
-      r'' = C_NB(t) g(C_BN(t) r) + a_srp + a_tide
+      r'' = C_NB(t) g(C_BN(t) r) + a_srp + a_th + a_tide
 
 * frame 1, body-fixed rotating B, with spin W(t) = w0 + wdot t about +z (Scheeres 2012, *Orbital
   Motion in Strongly Perturbed Environments*, Eq. 4.4)::
 
-      r'' = g(r) - 2 W x r' - W x (W x r) - W' x r + C_BN(t) (a_srp + a_tide)
+      r'' = g(r) - 2 W x r' - W x (W x r) - W' x r + C_BN(t) (a_srp + a_th + a_tide)
 
   rotation angle theta(t) = w0 t + wdot t^2 / 2; C_NB = R_z(theta).
+
+Perturbations (:mod:`ejecta.core.perturbations`): SRP a_srp (off in the body's shadow when a
+shadow radius is set), the body's thermal emission a_th (which uses the particle's SRP area-to-
+mass ratio) and the solar tide a_tide; their constants travel in the vector ``pert``.
 
 Gravity ``g`` is a kernel with the convention of :mod:`ejecta.core` (``accel_into(r_B, data,
 out)``). A numba dispatcher passed as an argument makes numba's cache miss in every new process
@@ -50,7 +54,16 @@ from numba import njit
 from ejecta.constants._body import AU
 from ejecta.core import dop853_coefficients as _dc
 from ejecta.core import surface as _sf
-from ejecta.core.perturbations import add_srp, add_tide, sun_position
+from ejecta.core.perturbations import (
+    PERT_GM_SUN,
+    PERT_SHADOW_RADIUS,
+    PERT_THERMAL_ETA,
+    add_srp,
+    add_thermal,
+    add_tide,
+    in_shadow,
+    sun_position,
+)
 from ejecta.core.point_mass import accel_into as _gravity_accel  # GRAVITY-KERNEL-LINE
 
 _A = np.ascontiguousarray(_dc.A)
@@ -91,7 +104,7 @@ def rhs(
     gdata: tuple,
     k_srp: float,
     tide: bool,
-    gm_sun: float,
+    pert: np.ndarray,
     st: np.ndarray,
     sr: np.ndarray,
     sv: np.ndarray,
@@ -129,9 +142,13 @@ def rhs(
             rn[1] = s * y[0] + c * y[1]
             rn[2] = y[2]
         if k_srp != 0.0:
-            add_srp(rn, rs, k_srp, AU, ap)
+            r_sh = pert[PERT_SHADOW_RADIUS]
+            if not (r_sh > 0.0 and in_shadow(rn, rs, r_sh)):
+                add_srp(rn, rs, k_srp, AU, ap)
+            if pert[PERT_THERMAL_ETA] != 0.0:
+                add_thermal(rn, rs, k_srp, AU, pert, ap)
         if tide:
-            add_tide(rn, rs, gm_sun, ap)
+            add_tide(rn, rs, pert[PERT_GM_SUN], ap)
     out[0] = y[3]
     out[1] = y[4]
     out[2] = y[5]
@@ -156,7 +173,7 @@ def rhs_batch(
     gdata: tuple,
     k_srp: float,
     tide: bool,
-    gm_sun: float,
+    pert: np.ndarray,
     st: np.ndarray,
     sr: np.ndarray,
     sv: np.ndarray,
@@ -165,7 +182,7 @@ def rhs_batch(
     out = np.empty_like(y)
     wk = np.empty(15)
     for k in range(y.shape[0]):
-        rhs(t[k], y[k], out[k], frame, w0, wdot, gdata, k_srp, tide, gm_sun, st, sr, sv, wk)
+        rhs(t[k], y[k], out[k], frame, w0, wdot, gdata, k_srp, tide, pert, st, sr, sv, wk)
     return out
 
 
@@ -237,7 +254,7 @@ def _rk_step(
     gdata: tuple,
     k_srp: float,
     tide: bool,
-    gm_sun: float,
+    pert: np.ndarray,
     st: np.ndarray,
     sr: np.ndarray,
     sv: np.ndarray,
@@ -252,13 +269,13 @@ def _rk_step(
             for j in range(s):
                 acc += _A[s, j] * K[j, m]
             ytmp[m] = y[m] + h * acc
-        rhs(t + _C[s] * h, ytmp, K[s], frame, w0, wdot, gdata, k_srp, tide, gm_sun, st, sr, sv, wk)
+        rhs(t + _C[s] * h, ytmp, K[s], frame, w0, wdot, gdata, k_srp, tide, pert, st, sr, sv, wk)
     for m in range(6):
         acc = 0.0
         for j in range(12):
             acc += _B[j] * K[j, m]
         ynew[m] = y[m] + h * acc
-    rhs(t + h, ynew, fnew, frame, w0, wdot, gdata, k_srp, tide, gm_sun, st, sr, sv, wk)
+    rhs(t + h, ynew, fnew, frame, w0, wdot, gdata, k_srp, tide, pert, st, sr, sv, wk)
     for m in range(6):
         K[12, m] = fnew[m]
     e5 = 0.0
@@ -295,7 +312,7 @@ def _dense_prepare(
     gdata: tuple,
     k_srp: float,
     tide: bool,
-    gm_sun: float,
+    pert: np.ndarray,
     st: np.ndarray,
     sr: np.ndarray,
     sv: np.ndarray,
@@ -308,7 +325,7 @@ def _dense_prepare(
             for j in range(s):
                 acc += _A[s, j] * K[j, m]
             ytmp[m] = y[m] + h * acc
-        rhs(t + _C[s] * h, ytmp, K[s], frame, w0, wdot, gdata, k_srp, tide, gm_sun, st, sr, sv, wk)
+        rhs(t + _C[s] * h, ytmp, K[s], frame, w0, wdot, gdata, k_srp, tide, pert, st, sr, sv, wk)
     for m in range(6):
         dy = ynew[m] - y[m]
         F[0, m] = dy
@@ -403,7 +420,7 @@ def _initial_step(
     gdata: tuple,
     k_srp: float,
     tide: bool,
-    gm_sun: float,
+    pert: np.ndarray,
     st: np.ndarray,
     sr: np.ndarray,
     sv: np.ndarray,
@@ -426,7 +443,7 @@ def _initial_step(
     h0 = min(h0, length)
     for m in range(6):
         ytmp[m] = y[m] + h0 * f[m]
-    rhs(t + h0, ytmp, ftmp, frame, w0, wdot, gdata, k_srp, tide, gm_sun, st, sr, sv, wk)
+    rhs(t + h0, ytmp, ftmp, frame, w0, wdot, gdata, k_srp, tide, pert, st, sr, sv, wk)
     d2 = 0.0
     for m in range(6):
         sc = atol[m] + abs(y[m]) * rtol
@@ -452,7 +469,7 @@ def _propagate_one(
     mu: float,
     k_srp: np.ndarray,
     tide: bool,
-    gm_sun: float,
+    pert: np.ndarray,
     st: np.ndarray,
     sr: np.ndarray,
     sv: np.ndarray,
@@ -504,7 +521,7 @@ def _propagate_one(
     nout = out_times.shape[0]
     two_pi = 2.0 * np.pi
 
-    rhs(t, y, f, frame, w0, wdot, gdata, ks, tide, gm_sun, st, sr, sv, wk)
+    rhs(t, y, f, frame, w0, wdot, gdata, ks, tide, pert, st, sr, sv, wk)
     _to_inertial(t, y, frame, w0, wdot, yn)
     rmax = np.sqrt(yn[0] ** 2 + yn[1] ** 2 + yn[2] ** 2)
     angle = 0.0
@@ -580,7 +597,7 @@ def _propagate_one(
                 gdata,
                 ks,
                 tide,
-                gm_sun,
+                pert,
                 st,
                 sr,
                 sv,
@@ -628,7 +645,7 @@ def _propagate_one(
                 gdata,
                 ks,
                 tide,
-                gm_sun,
+                pert,
                 st,
                 sr,
                 sv,
@@ -709,7 +726,7 @@ def _propagate_one(
                         gdata,
                         ks,
                         tide,
-                        gm_sun,
+                        pert,
                         st,
                         sr,
                         sv,
@@ -810,7 +827,7 @@ def _propagate_one(
                             gdata,
                             ks,
                             tide,
-                            gm_sun,
+                            pert,
                             st,
                             sr,
                             sv,
@@ -858,7 +875,7 @@ def _propagate_one(
                     gdata,
                     ks,
                     tide,
-                    gm_sun,
+                    pert,
                     st,
                     sr,
                     sv,
@@ -933,7 +950,7 @@ def propagate_batch_kernel(
     mu: float,
     k_srp: np.ndarray,
     tide: bool,
-    gm_sun: float,
+    pert: np.ndarray,
     st: np.ndarray,
     sr: np.ndarray,
     sv: np.ndarray,
@@ -971,7 +988,8 @@ def propagate_batch_kernel(
     x0 : (N, 6) initial states in the integration frame [m, m/s]; t0, tmax : (N,) [s].
     frame : 0 inertial N, 1 body-fixed B.  w0 [rad/s], wdot [rad/s^2]: spin.
     gdata : gravity kernel data; mu [m^3/s^2] for the escape energy.
-    k_srp : (N,) SRP acceleration at 1 au [m/s^2] (0: off); tide : bool; gm_sun [m^3/s^2].
+    k_srp : (N,) SRP acceleration at 1 au [m/s^2] (0: off); tide : bool.
+    pert : perturbation constants (``perturbations.pert_vector``: Sun's GM, thermal, shadow).
     st, sr, sv : Sun table in N (see ``perturbations.sun_position``).
     surf_on : impact detection on; sg : (verts, faces, nlat, nlon, cell_start, cell_facets,
         cell_rmin, cell_rmax, r_bound, rmax_nb, sin_alpha); surf_tol [m]: start depth accepted
@@ -994,7 +1012,7 @@ def propagate_batch_kernel(
             mu,
             k_srp,
             tide,
-            gm_sun,
+            pert,
             st,
             sr,
             sv,

@@ -38,7 +38,10 @@ def summary(table: pd.DataFrame) -> dict[str, Any]:
         ``n``, ``days``, ``launched_per_day``, ``observed_per_day``, ``fraction_<outcome>`` and
         ``fraction_<outcome>_sigma``, ``mean_speed_rel_m_s``, ``median_flight_h``,
         ``mean_flight_h``, ``median_lifetime_h`` (all outcomes), ``max_flight_h``,
-        ``observed_fraction``.
+        ``observed_fraction``; for the observed (tracked) sample, the one Chesley et al. 2020
+        describe: ``observed_n``, ``observed_fraction_<outcome>`` (and ``_sigma``),
+        ``observed_median_lifetime_h``, ``observed_median_diameter_cm``,
+        ``observed_max_lifetime_d``.
     """
     n = len(table)
     days = max(1.0, math.ceil(table["launch_time_s"].max() / SECONDS_PER_DAY)) if n else 0.0
@@ -60,6 +63,17 @@ def summary(table: pd.DataFrame) -> dict[str, Any]:
     re = table["outcome"] == "reimpact"
     out["median_reimpact_flight_h"] = float(np.median(ft[re])) if re.any() else math.nan
     out["mean_reimpact_flight_h"] = float(np.mean(ft[re])) if re.any() else math.nan
+    seen = table["observed"].to_numpy(bool)
+    n_seen = int(seen.sum())
+    out["observed_n"] = n_seen
+    if n_seen:
+        for o in OUTCOMES:
+            p = float((table["outcome"][seen] == o).mean())
+            out[f"observed_fraction_{o}"] = p
+            out[f"observed_fraction_{o}_sigma"] = math.sqrt(p * (1.0 - p) / n_seen)
+        out["observed_median_lifetime_h"] = float(np.median(ft[seen]))
+        out["observed_max_lifetime_d"] = float(np.max(ft[seen]) / 24.0)
+        out["observed_median_diameter_cm"] = float(table["diameter_m"][seen].median() * 100.0)
     return out
 
 

@@ -29,7 +29,8 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-from pydantic import Field, field_validator
+import numpy as np
+from pydantic import Field, field_validator, model_validator
 
 from ejecta.config import StrictModel
 from ejecta.environment.distributions import Bands, Distribution, Fixed
@@ -156,6 +157,11 @@ class DynamicsConfig(StrictModel):
         Solar radiation pressure on each particle (sphere of its diameter and density).
     radiation_pressure_efficiency : float
         Q_pr of the particles (1 = black, absorbing; 1 + albedo for specular-ish reflection).
+    srp_shadow : bool
+        No SRP in the body's shadow (a cylinder of the volume-equivalent radius).
+    thermal_emission : bool
+        Pressure of the body's thermal-infrared emission (zero-thermal-inertia Lambertian
+        sphere, :mod:`ejecta.core.thermal_emission`; McMahon et al. 2020); needs ``srp``.
     tide : bool
         Solar tide.
     escape_radius_m : float or None
@@ -175,10 +181,21 @@ class DynamicsConfig(StrictModel):
     t_max_s: float = Field(default=7.0 * 86400.0, gt=0.0)
     rtol: float = Field(default=1e-9, gt=0.0, lt=1e-2)
     srp: bool = False
-    radiation_pressure_efficiency: float = Field(default=1.0, ge=0.0, le=2.0)
+    radiation_pressure_efficiency: float = Field(default=1.0, ge=1.0, le=2.0)
+    srp_shadow: bool = True
+    thermal_emission: bool = False
     tide: bool = False
     escape_radius_m: float | None = Field(default=None, gt=0.0)
     fast_exact_below_m: float | None = Field(default=0.0, ge=0.0)
+
+    @model_validator(mode="after")
+    def _thermal_needs_srp(self) -> DynamicsConfig:
+        if self.thermal_emission and not self.srp:
+            raise ValueError(
+                "thermal_emission needs srp = true (it acts through the particles' "
+                "area-to-mass ratio)"
+            )
+        return self
 
 
 class OrbitConfig(StrictModel):
@@ -221,6 +238,14 @@ class CameraConfig(StrictModel):
     sky_background_only : bool
         If true a particle seen against the body's disc is not detected (the bright surface
         hides it); only particles against the sky count.
+    monitoring_window_s, monitoring_period_s : float or None
+        Imaging in campaigns: frames are taken only during windows of ``monitoring_window_s``
+        starting every ``monitoring_period_s`` (from t = ``monitoring_phase_s``); None (both):
+        frames all the time. OSIRIS-REx imaged particles in dedicated, intermittent
+        monitoring sequences, not continuously (Hergenrother et al. 2020, doi
+        10.1029/2020JE006381).
+    monitoring_phase_s : float
+        Start of the first window [s].
     """
 
     fov_deg: tuple[float, float] = (44.0, 32.0)
@@ -230,6 +255,9 @@ class CameraConfig(StrictModel):
     cadence_s: float = Field(default=300.0, gt=0.0)
     min_track_frames: int = Field(default=3, ge=1)
     sky_background_only: bool = False
+    monitoring_window_s: float | None = Field(default=None, gt=0.0)
+    monitoring_period_s: float | None = Field(default=None, gt=0.0)
+    monitoring_phase_s: float = 0.0
 
     @field_validator("fov_deg")
     @classmethod
@@ -237,6 +265,30 @@ class CameraConfig(StrictModel):
         if not all(0.0 < x < 180.0 for x in v):
             raise ValueError(f"fov_deg entries must lie in (0, 180), got {v}")
         return v
+
+    @model_validator(mode="after")
+    def _monitoring(self) -> CameraConfig:
+        w, p = self.monitoring_window_s, self.monitoring_period_s
+        if (w is None) != (p is None):
+            raise ValueError("give both monitoring_window_s and monitoring_period_s, or neither")
+        if w is not None and p is not None:
+            if w > p:
+                raise ValueError(f"monitoring_window_s ({w}) exceeds monitoring_period_s ({p})")
+            if w < self.cadence_s * self.min_track_frames:
+                raise ValueError(
+                    f"monitoring_window_s ({w} s) is shorter than min_track_frames x cadence_s "
+                    f"({self.min_track_frames} x {self.cadence_s} s): nothing could be observed"
+                )
+        return self
+
+    def imaging(self, t_s: np.ndarray) -> np.ndarray:
+        """True at times [s] when the camera takes frames (inside a monitoring window)."""
+        t = np.asarray(t_s, dtype=np.float64)
+        if self.monitoring_window_s is None or self.monitoring_period_s is None:
+            return np.ones(t.shape, dtype=bool)
+        # frame times sit on multiples of the cadence: a small slack keeps edge frames stable
+        phase = np.mod(t - self.monitoring_phase_s, self.monitoring_period_s)
+        return phase < self.monitoring_window_s - 1e-6 * self.cadence_s
 
 
 class ObservationConfig(StrictModel):

@@ -16,7 +16,9 @@ A particle at position r_P (frame ``N``, body-centred) is *detected* in a frame 
   the particle does not hit the body's disc.
 
 A particle is *observed* when it is detected in at least ``min_track_frames`` consecutive
-frames (the minimum track length needed to fit a trajectory).
+frames (the minimum track length needed to fit a trajectory). Frames are taken every
+``cadence_s``, all the time or only inside monitoring windows (``monitoring_window_s`` every
+``monitoring_period_s``).
 """
 
 from __future__ import annotations
@@ -249,7 +251,7 @@ def observe(
     to_cam = -d / np.where(rng > 0, rng, 1.0)[..., None]
     phase = np.arccos(np.clip(np.sum(to_cam * s, axis=-1), -1.0, 1.0))
     bright = cam.bright_enough(np.asarray(diameter_m)[:, None], rng, phase)
-    det = valid & in_view & lit & vis & bright
+    det = valid & in_view & lit & vis & bright & config.camera.imaging(t_s)
     run = longest_run(det)
     any_det = det.any(axis=1)
     first = np.where(any_det, t_s[np.arange(n), np.argmax(det, axis=1)], np.nan)

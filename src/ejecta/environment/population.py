@@ -58,6 +58,8 @@ __all__ = [
     "propagate_launches",
     "resolve_launch_model",
     "run_population",
+    "scenario_dynamics",
+    "scenario_observation",
 ]
 
 #: Outcome labels of the ``outcome`` column.
@@ -165,7 +167,10 @@ def _propagate(
             "diameter": diameter,
             "density": density,
             "cr": dyn.radiation_pressure_efficiency,
+            "shadow": dyn.srp_shadow,
         }
+        if dyn.thermal_emission:
+            kwargs["thermal"] = True
     if sun.epoch_tdb_s is not None:
         kwargs["epoch_tdb"] = sun.epoch_tdb_s
     horizon = dyn.t_max_s if t_max_s is None else t_max_s
@@ -388,22 +393,56 @@ def run_population(
 
 def default_dynamics(preset_name: str) -> DynamicsConfig:
     """Recommended propagation options per preset: the ``paper`` preset uses gravity and spin
-    only (as the paper's simple experiment); ``literature`` adds solar radiation pressure,
-    the physics that Chesley et al. (2020) and McMahon et al. (2020) need for multi-orbit
-    particles."""
+    only (as the paper's simple experiment); ``literature`` adds solar radiation pressure (with
+    the body's shadow) and the pressure of the body's thermal emission, the physics that
+    McMahon et al. (2020) need for multi-orbit particles."""
     if preset_name == "literature":
-        return DynamicsConfig(srp=True)
+        return DynamicsConfig(srp=True, thermal_emission=True)
     return DynamicsConfig()
 
 
 def default_observation(preset_name: str) -> ObservationConfig:
-    """Default observation model per preset. ``literature`` requires 3 h of track (36
-    consecutive five-minute frames), the selection that turns the launched population into a
-    sample like Chesley et al. (2020)'s 313 fitted trajectories (a calibrated assumption: the
-    fits need long arcs); ``paper`` requires 3 frames."""
+    """Default observation model per preset. ``literature``: the selection that turns the
+    launched population into a sample like Chesley et al. (2020)'s 313 fitted trajectories
+    (calibrated, :mod:`ejecta.environment.presets`): a camera that detects 1.5 mm at 1 km,
+    imaging in 3 h windows every 12 h, 1 h (12 frames) of continuous track; ``paper``: the
+    camera default (3.5 mm at 1 km, calibrated to the paper's 13 of 26 per day), 3 frames."""
     if preset_name == "literature":
-        return ObservationConfig(camera=CameraConfig(min_track_frames=36))
+        return ObservationConfig(
+            camera=CameraConfig(
+                min_diameter_at_ref_m=0.0015,
+                min_track_frames=12,
+                monitoring_window_s=3 * 3600.0,
+                monitoring_period_s=12 * 3600.0,
+            )
+        )
     return ObservationConfig()
+
+
+def scenario_dynamics(scenario: EnvironmentScenario) -> DynamicsConfig:
+    """The preset's :func:`default_dynamics` with the scenario's explicit settings on top."""
+    base = default_dynamics(scenario.preset)
+    return base if scenario.dynamics is None else _overlay(base, scenario.dynamics)
+
+
+def scenario_observation(scenario: EnvironmentScenario) -> ObservationConfig:
+    """The preset's :func:`default_observation` with the scenario's explicit settings on top."""
+    base = default_observation(scenario.preset)
+    return base if scenario.observation is None else _overlay(base, scenario.observation)
+
+
+def _overlay(base: Any, override: Any) -> Any:
+    """``base`` with the fields that ``override`` set explicitly (recursively for models), so
+    that a scenario's partial ``[environment.dynamics]`` keeps the preset's other defaults."""
+    update: dict[str, Any] = {}
+    for name in override.model_fields_set:
+        value = getattr(override, name)
+        current = getattr(base, name)
+        if hasattr(value, "model_fields_set") and hasattr(current, "model_fields_set"):
+            value = _overlay(current, value)
+        update[name] = value.model_dump() if hasattr(value, "model_dump") else value
+    # validated again: a merged config must satisfy the cross-field rules too
+    return type(base).model_validate({**base.model_dump(), **update})
 
 
 def run_scenario(
@@ -414,7 +453,8 @@ def run_scenario(
     """Run a validated scenario; returns (table, resolved config dict for the manifest)."""
     sc = scenario.model_copy(update={k: v for k, v in overrides.items() if v is not None})
     model = resolve_launch_model(sc.preset, sc.launch)
-    dyn = sc.dynamics or default_dynamics(sc.preset)
+    dyn = scenario_dynamics(sc)
+    obs = scenario_observation(sc)
     body: Any = sc.shape_path if sc.shape_path else None
     t0 = time.perf_counter()
     table = run_population(
@@ -424,7 +464,7 @@ def run_scenario(
         body=body,
         dynamics=dyn,
         sun=sc.sun,
-        observation=sc.observation or default_observation(sc.preset),
+        observation=obs,
         workers=sc.workers,
         scheduler=sc.scheduler,
         chunk_size=sc.chunk_size,
@@ -434,6 +474,7 @@ def run_scenario(
         "scenario": sc.model_dump(mode="json"),
         "launch_model": model.model_dump(mode="json", by_alias=True),
         "dynamics": dyn.model_dump(mode="json"),
+        "observation": obs.model_dump(mode="json"),
         "elapsed_s": time.perf_counter() - t0,
     }
     return table, resolved

@@ -16,39 +16,53 @@
     2020; the 6 Jan 2019 event came from 57-75 deg S, Lauretta 2019); 12:44-19:00 local solar
     time (Pelgrift 2020: 12:44-18:52; Leonard et al. 2020: 16:30-19:00); multi-particle bursts
     (Hergenrother et al. 2020, doi 10.1029/2020JE006381; the largest ~200 particles, Lauretta
-    2019); diameters 0.22-6.1 cm with median 0.74 cm (Chesley et al. 2020, doi
-    10.1029/2019JE006363): a truncated power law dN/dD ~ D^-1.342 on that range has that median
-    exactly. That is the *tracked* sample's distribution, taken here as the launched one (the
-    launched population is surely richer in small particles, which observation misses).
+    2019). Diameters: Chesley et al. 2020 (doi 10.1029/2019JE006363) give 0.22-6.1 cm with
+    median 0.74 cm for the particles they *tracked*; the launched population is richer in
+    small particles, which the camera misses, so the launch law here is dN/dD ~ D^-2 on
+    1 mm - 6.1 cm (launched median 2 mm) and the camera's detection limit does the rest: the
+    tracked sample comes out at median 0.78-0.94 cm, smallest 0.21-0.29 cm (four seeds below).
     The burst law (Zipf, P(n) ~ n^-2 up to 200) and the event rate (7 per day, ~26 particles
     per day, the paper's rate) are this toolkit's assumptions.
 
-    Calibration (this toolkit's, against Chesley et al. 2020). Chesley's 65 / 20 / 15 % split and
-    ~6 h median lifetime describe the 313 particles *tracked* well enough for orbit fits, a sample
-    that favours long-lived particles. With gravity (the fast polyhedral field) + spin + solar
-    radiation pressure, no launch law gives 20 % multi-orbit particles among the *launched*
-    ones (a sweep over speed laws, cone widths and sizes gave 0.4-3.3 %): orbiters are the
-    particles launched at low elevation with inertial speeds of 17-19 cm/s, just under escape,
-    whose periapsis the irregular field lifts off the surface after the first pass; SRP on
-    these cm-sized particles (a few 1e-7 m/s^2, <1 % of gravity) changes the split by a few
-    per cent only. What reproduces Chesley is the combination of (1) launch directions
-    isotropic over the local hemisphere (cone 90 deg), (2) launch speeds concentrated at
-    10-20 cm/s (log-normal, median 13 cm/s, sigma 0.35, truncated to the published
-    0.07-3.3 m/s range) and (3) the selection of the tracked sample, modelled by
-    ``ejecta.environment.population.default_observation``: detection in >= 36 consecutive
-    5-min frames (3 h of track). Over 90 days (2,676 particles, seed 1) the launched population
-    is 71 % re-impact / 2.4 % orbit / 27 % escape (median life 2.6 h); the tracked sample
-    (111 particles) 68 / 21 / 12 % with an 8.2 h median lifetime: the split is within the
-    sampling errors, the lifetime ~2 h longer than Chesley's ~6 h (a 2 h track gives 76 / 13 /
-    11 % and 7.0 h: no single track length matches both). These figures are the same with the
-    population default of the fast field's grid down to the surface (re-measured 2026-12-17).
+    Physics (:func:`ejecta.environment.population.default_dynamics`): gravity (the fast
+    polyhedral field), spin, solar radiation pressure with Bennu's shadow, and the pressure of
+    Bennu's thermal emission (McMahon et al. 2020, doi 10.1029/2019JE006229; a zero-thermal-
+    inertia Lambertian sphere, :mod:`ejecta.core.thermal_emission`). Which of it matters
+    (180 days, seeds 1 and 2, same launches and selection): without SRP the tracked sample is
+    78 / 12 / 10 % (launched escape 15 % instead of 24 %); switching off the thermal emission,
+    or the thermal emission and the shadow, moves the tracked fractions and the median lifetime
+    by less than the seed-to-seed scatter (67 / 19 / 14 %, 7.0-7.3 h). SRP does the work; the
+    thermal term, about as strong as sunlight only within a few tens of metres of the sunlit
+    surface, where particles move fastest, does not change the classes here.
 
-    Tried and not adopted: a length-biased selection (a particle enters the sample with
-    probability proportional to its longest track, >= 3 frames, as sparse imaging sequences
-    would select) with the speed law re-fitted gives 67 / 18 / 14 % and a 7.3 h median
-    (median 13 cm/s, sigma 0.25); across the fits tried, more orbiters always came with a longer
-    median (12 cm/s, sigma 0.15: 83 / 11 / 6 %, 5.9 h). The ~6 h lifetime is not reproduced
-    together with the split by gravity + spin + SRP and these selections: the gap is open.
+    Calibration against Chesley et al. 2020 (65 % suborbital / 20 % more than one orbit / 15 %
+    escape, ~6 h median lifetime, longest 6 days). Those numbers describe the 313 particles
+    *tracked* well enough for orbit fits, a sample that favours long-lived particles: no launch
+    law gives 20 % multi-orbit particles among the *launched* ones (gravity + spin + SRP +
+    thermal give 2-3 % over every speed law, cone and size law tried). Orbiters are particles
+    launched at low elevation with inertial speeds of 17-19 cm/s, just under escape, whose
+    periapsis SRP lifts off the surface while they are far out. The selection is the
+    observation model of :func:`ejecta.environment.population.default_observation`: a camera
+    that sees 1.5 mm at 1 km (the smallest tracked particles, 2.2 mm, were seen from 1-2 km),
+    imaging in 3 h monitoring windows every 12 h (OSIRIS-REx imaged particles in intermittent
+    campaigns), a particle counting as tracked after 1 h (12 frames) of continuous track in
+    one window. Launch speeds log-normal, median 12 cm/s, sigma 0.35, cut to 0.07-3.3 m/s;
+    directions isotropic over the local hemisphere (cone 90 deg).
+
+    Result, 180 days, seeds 1-4 (``ejecta environment run --preset literature --days 180
+    --seed S``; 5,800-7,300 launched and 186-233 tracked per seed): launched 74 / 2.3 / 23.5 %
+    (median life 1.8 h); tracked 69 / 16 / 14.5 % (seed to seed: orbit 12.5-19.7 %) with a
+    median lifetime of 6.8 h (6.4-7.3 h) and median diameter 0.83 cm. Against Chesley's sampling
+    errors (n = 313: +-2.7 / 2.3 / 2.0 %) the escape fraction agrees, the suborbital one is 1.6
+    sigma high and the orbit one 1.6 sigma low; the median lifetime is ~0.8 h (about twice our
+    seed scatter) longer than ~6 h, and 2.5-6.4 % of the tracked particles outlive Chesley's
+    longest (6 days). The previous calibration (no thermal emission, the tracked-size law
+    launched, 3 h of continuous track) gave 68 / 21 / 12 % with an 8.2 h median. Across all
+    selections and speed laws tried,
+    more orbiters come with a longer median (orbiters live 20-50 h, so a selection that favours
+    them favours long flights): 20 % orbiters came with 7.1-7.5 h. Still open: thermal
+    inertia (afternoon-shifted, rotating emission), non-spherical particles, and Chesley's
+    exact definition of an escaping particle's lifetime (here: time to 10 Brillouin radii).
 """
 
 from __future__ import annotations
@@ -88,14 +102,16 @@ _LITERATURE = LaunchModel(
     ),
     local_solar_time_h=Uniform(low=12.0 + 44.0 / 60.0, high=19.0),
     # calibrated against Chesley et al. 2020's tracked sample (module docstring)
-    speed_m_s=LogNormal(median=0.13, sigma=0.35, low=0.07, high=3.3),
+    speed_m_s=LogNormal(median=0.12, sigma=0.35, low=0.07, high=3.3),
     cone_half_angle_deg=90.0,
     cone_law="uniform",
-    diameter_m=PowerLaw(low=0.0022, high=0.061, index=1.342),
+    # launched sizes; the camera turns them into Chesley's tracked 0.22-6.1 cm, median 0.74 cm
+    diameter_m=PowerLaw(low=0.001, high=0.061, index=2.0),
     particle_density_kg_m3=2000.0,
     description=(
         "Published statistics: speeds 0.07-3.3 m/s, >80% mid-latitude events, 12:44-19:00 LST, "
-        "bursts, diameters 0.22-6.1 cm (median 0.74 cm)."
+        "bursts; launched diameters 0.1-6.1 cm (D^-2) so that the tracked sample has Chesley's "
+        "0.22-6.1 cm, median ~0.74 cm."
     ),
     sources=(
         "Lauretta et al. 2019; Chesley et al. 2020; Pelgrift et al. 2020; Leonard et al. 2020; "

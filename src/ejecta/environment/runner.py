@@ -24,9 +24,9 @@ from ejecta.environment.analysis import (
 from ejecta.environment.config import EnvironmentScenario
 from ejecta.environment.population import (
     _resolve_body,
-    default_dynamics,
     run_scenario,
     sample_trajectories,
+    scenario_dynamics,
 )
 from ejecta.results import write_manifest, write_table
 
@@ -100,7 +100,7 @@ def write_figures(table: Any, sc: EnvironmentScenario, out: Path, n_trajectories
     if len(table) == 0 or n_trajectories <= 0:
         return
     body = _resolve_body(sc.shape_path or None)
-    dyn = sc.dynamics or default_dynamics(sc.preset)
+    dyn = scenario_dynamics(sc)
     rng = np.random.default_rng(sc.seed)
     rows = np.sort(rng.choice(len(table), size=min(n_trajectories, len(table)), replace=False))
     traj, valid = sample_trajectories(
