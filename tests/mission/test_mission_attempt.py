@@ -102,3 +102,15 @@ def test_bad_overrides_are_config_errors():
         load_scenario(**{"campaign.nope": 1})
     with pytest.raises(ConfigError, match="guidance.dv_budget_m_s"):
         load_scenario(**{"guidance.dv_budget_m_s": -1.0})
+
+
+def test_grid_everywhere_gives_the_same_attempts(rows):
+    """Truth propagation on the fast field's grid down to the surface (the default) and with
+    the model's exact-polyhedron shell give the same attempts (only wall times differ)."""
+    shell = load_scenario(**{"campaign.fast_exact_below_m": None})
+    for i in (0, 5, 9):
+        b = run_attempt(shell, i)
+        for c in COLUMNS:
+            if not c.startswith("wall_"):
+                x, y = rows[i][c], b[c]
+                assert (x == y) or (x != x and y != y), (i, c)

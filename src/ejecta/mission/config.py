@@ -25,6 +25,15 @@ class CampaignConfig(StrictModel):
         4, ge=1, le=10_000, description="attempts per task and per Parquet file"
     )
     gravity: str = Field("fast", description="gravity model used for truth propagation")
+    fast_exact_below_m: float | None = Field(
+        0.0,
+        ge=0.0,
+        description=(
+            "'fast' gravity only: exact polyhedron within this height of the surface [m]; 0 = "
+            "the grid everywhere (the environment's default, same outcomes), None = the "
+            "model's default shell"
+        ),
+    )
 
 
 class EnvironmentConfig(StrictModel):

@@ -107,12 +107,17 @@ class Providers:
         self.spin_rate = float(consts.spin_rate)
 
     def _resolve_propagation(self) -> None:
-        self.gravity = self.scenario.campaign.gravity
+        name = self.scenario.campaign.gravity
+        shell = self.scenario.campaign.fast_exact_below_m
         try:
-            self.body.gravity_model(self.gravity)
+            if name == "fast" and shell is not None:
+                # the grid near the surface too: the near-surface exact sum costs ~250x more
+                self.gravity = self.body.gravity_model(name, exact_below=shell)
+            else:
+                self.gravity = self.body.gravity_model(name)
         except KeyError as err:
             raise ValueError(f"campaign.gravity: {err.args[0]}") from None
-        self.sources["propagation"] = f"ejecta.dynamics (gravity={self.gravity})"
+        self.sources["propagation"] = f"ejecta.dynamics (gravity={name}, exact shell {shell} m)"
 
     def _resolve_lambert(self) -> None:
         self.sources["lambert"] = "ejecta.lambert.solve_batch"
