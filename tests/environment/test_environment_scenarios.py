@@ -61,9 +61,11 @@ def test_partial_tables_keep_the_preset_defaults(tmp_path):
     sc = load_scenario(p)
     dyn = scenario_dynamics(sc)
     assert dyn.t_max_s == 3600.0 and dyn.srp and dyn.thermal_emission
-    cam = scenario_observation(sc).camera
+    obs = scenario_observation(sc)
+    cam = obs.camera
+    assert obs.orbit.radius_m == 1400.0
     assert cam.fov_deg == (20.0, 15.0)
-    assert cam.monitoring_window_s == 3 * 3600.0 and cam.min_track_frames == 12
+    assert cam.monitoring_window_s == 2 * 3600.0 and cam.min_track_frames == 9
     bad = tmp_path / "bad.toml"
     bad.write_text("[environment]\npreset = 'literature'\n[environment.dynamics]\nsrp = false\n")
     with pytest.raises(ValueError, match="thermal_emission needs srp"):

@@ -41,6 +41,7 @@ from ejecta.environment.config import (
     EnvironmentScenario,
     LaunchModel,
     ObservationConfig,
+    OrbitConfig,
     SunConfig,
     deep_merge,
 )
@@ -404,17 +405,19 @@ def default_dynamics(preset_name: str) -> DynamicsConfig:
 def default_observation(preset_name: str) -> ObservationConfig:
     """Default observation model per preset. ``literature``: the selection that turns the
     launched population into a sample like Chesley et al. (2020)'s 313 fitted trajectories
-    (calibrated, :mod:`ejecta.environment.presets`): a camera that detects 1.5 mm at 1 km,
-    imaging in 3 h windows every 12 h, 1 h (12 frames) of continuous track; ``paper``: the
-    camera default (3.5 mm at 1 km, calibrated to the paper's 13 of 26 per day), 3 frames."""
+    (calibrated, :mod:`ejecta.environment.presets`): the mothership on a 1.4 km orbit, a camera
+    that detects 1.5 mm at 1 km, imaging in 2 h windows every 12 h, 45 min (9 frames) of
+    continuous track; ``paper``: the defaults (1.75 km orbit, 3.5 mm at 1 km, calibrated to the
+    paper's 13 of 26 per day, continuous imaging, 3 frames)."""
     if preset_name == "literature":
         return ObservationConfig(
+            orbit=OrbitConfig(radius_m=1400.0),
             camera=CameraConfig(
                 min_diameter_at_ref_m=0.0015,
-                min_track_frames=12,
-                monitoring_window_s=3 * 3600.0,
+                min_track_frames=9,
+                monitoring_window_s=2 * 3600.0,
                 monitoring_period_s=12 * 3600.0,
-            )
+            ),
         )
     return ObservationConfig()
 

@@ -20,7 +20,7 @@
     median 0.74 cm for the particles they *tracked*; the launched population is richer in
     small particles, which the camera misses, so the launch law here is dN/dD ~ D^-2 on
     1 mm - 6.1 cm (launched median 2 mm) and the camera's detection limit does the rest: the
-    tracked sample comes out at median 0.78-0.94 cm, smallest 0.21-0.29 cm (four seeds below).
+    tracked sample comes out at median 0.60-0.79 cm, smallest 0.16-0.22 cm (four seeds below).
     The burst law (Zipf, P(n) ~ n^-2 up to 200) and the event rate (7 per day, ~26 particles
     per day, the paper's rate) are this toolkit's assumptions.
 
@@ -28,41 +28,47 @@
     polyhedral field), spin, solar radiation pressure with Bennu's shadow, and the pressure of
     Bennu's thermal emission (McMahon et al. 2020, doi 10.1029/2019JE006229; a zero-thermal-
     inertia Lambertian sphere, :mod:`ejecta.core.thermal_emission`). Which of it matters
-    (180 days, seeds 1 and 2, same launches and selection): without SRP the tracked sample is
-    78 / 12 / 10 % (launched escape 15 % instead of 24 %); switching off the thermal emission,
-    or the thermal emission and the shadow, moves the tracked fractions and the median lifetime
-    by less than the seed-to-seed scatter (67 / 19 / 14 %, 7.0-7.3 h). SRP does the work; the
-    thermal term, about as strong as sunlight only within a few tens of metres of the sunlit
-    surface, where particles move fastest, does not change the classes here.
+    (180 days, seeds 1 and 2, same launches and selection; full physics 66.5 / 20.1 / 13.5 %,
+    6.3 h): without SRP the tracked sample is 81 / 11.5 / 7.6 % (launched escape 19 % instead
+    of 29 %); without the thermal emission, or without it and the shadow, 67.5 / 18.6 /
+    13.9 %, 6.0-6.3 h, within the seed-to-seed scatter. SRP does the work; the thermal term
+    (at most as strong as the direct sunlight, over the day side, falling as (R/r)^2 and
+    roughly radial) does not change the classes here.
 
     Calibration against Chesley et al. 2020 (65 % suborbital / 20 % more than one orbit / 15 %
-    escape, ~6 h median lifetime, longest 6 days). Those numbers describe the 313 particles
-    *tracked* well enough for orbit fits, a sample that favours long-lived particles: no launch
-    law gives 20 % multi-orbit particles among the *launched* ones (gravity + spin + SRP +
-    thermal give 2-3 % over every speed law, cone and size law tried). Orbiters are particles
-    launched at low elevation with inertial speeds of 17-19 cm/s, just under escape, whose
-    periapsis SRP lifts off the surface while they are far out. The selection is the
-    observation model of :func:`ejecta.environment.population.default_observation`: a camera
-    that sees 1.5 mm at 1 km (the smallest tracked particles, 2.2 mm, were seen from 1-2 km),
-    imaging in 3 h monitoring windows every 12 h (OSIRIS-REx imaged particles in intermittent
-    campaigns), a particle counting as tracked after 1 h (12 frames) of continuous track in
-    one window. Launch speeds log-normal, median 12 cm/s, sigma 0.35, cut to 0.07-3.3 m/s;
-    directions isotropic over the local hemisphere (cone 90 deg).
+    escape, ~6 h median lifetime, longest 6 days, diameters median 0.74 cm). Those numbers
+    describe the 313 particles *tracked* well enough for orbit fits, a sample that favours
+    long-lived particles: no launch law gives 20 % multi-orbit particles among the *launched*
+    ones (gravity + spin + SRP + thermal give 2-3 % over every speed law, cone and size law
+    tried). Orbiters are particles launched at low elevation with inertial speeds of 17-19
+    cm/s, just under escape, whose periapsis SRP lifts off the surface while they are far out.
+    The selection is the observation model of
+    :func:`ejecta.environment.population.default_observation`, calibrated: the mothership on a
+    1.4 km orbit (OSIRIS-REx observed particles from its ~1-2 km orbital phases), a camera that
+    sees 1.5 mm at 1 km (the smallest tracked particles, 2.2 mm, were seen from 1-2 km), imaging
+    in 2 h monitoring windows every 12 h (OSIRIS-REx imaged particles in intermittent
+    campaigns, Hergenrother et al. 2020), and a particle counting as tracked after 45 min
+    (9 frames at the 5 min cadence) of continuous track inside one window. Launch speeds
+    log-normal, median 13 cm/s, sigma 0.35, cut to 0.07-3.3 m/s; directions isotropic over the
+    local hemisphere (cone 90 deg). The fit used seeds 1-2 over a grid of speed medians
+    (12-14 cm/s), orbit radii (1.25-1.75 km), windows (1-4 h every 9-12 h) and track lengths
+    (45-90 min); seeds 3-4 were held out.
 
     Result, 180 days, seeds 1-4 (``ejecta environment run --preset literature --days 180
-    --seed S``; 5,800-7,300 launched and 186-233 tracked per seed): launched 74 / 2.3 / 23.5 %
-    (median life 1.8 h); tracked 69 / 16 / 14.5 % (seed to seed: orbit 12.5-19.7 %) with a
-    median lifetime of 6.8 h (6.4-7.3 h) and median diameter 0.83 cm. Against Chesley's sampling
-    errors (n = 313: +-2.7 / 2.3 / 2.0 %) the escape fraction agrees, the suborbital one is 1.6
-    sigma high and the orbit one 1.6 sigma low; the median lifetime is ~0.8 h (about twice our
-    seed scatter) longer than ~6 h, and 2.5-6.4 % of the tracked particles outlive Chesley's
-    longest (6 days). The previous calibration (no thermal emission, the tracked-size law
-    launched, 3 h of continuous track) gave 68 / 21 / 12 % with an 8.2 h median. Across all
-    selections and speed laws tried,
-    more orbiters come with a longer median (orbiters live 20-50 h, so a selection that favours
-    them favours long flights): 20 % orbiters came with 7.1-7.5 h. Still open: thermal
-    inertia (afternoon-shifted, rotating emission), non-spherical particles, and Chesley's
-    exact definition of an escaping particle's lifetime (here: time to 10 Brillouin radii).
+    --seed S``; 5,800-7,300 launched and 175-209 tracked per seed, ~1.1 tracked per day):
+    launched 69 / 2.7 / 29 % (median life 2.5 h); tracked 66.7 / 18.4 / 14.9 % (seed to seed:
+    orbit 14.4-20.6 %, escape 12.6-16.3 %), median lifetime 6.0 h pooled (5.8-6.3 h), median
+    diameter 0.69 cm (0.60-0.79). Against Chesley's sampling errors (n = 313: +-2.7 / 2.3 /
+    2.0 %) every fraction is within 1 sigma; a 313-particle sample of our tracked population has
+    a median lifetime of 6.0 +- 0.4 h. What does not match: 2-7 % of the tracked particles
+    outlive Chesley's longest (6 days; some still orbit at the 7-day horizon). The previous
+    calibrations gave 68 / 21 / 12 % with 8.2 h (3 h of continuous track from 1.75 km,
+    the tracked-size law launched) and 69 / 16 / 14.5 % with 6.8 h (3 h windows every 12 h,
+    1 h tracks, 1.75 km): from 1.75 km the camera keeps escaping particles in view for hours,
+    and more orbiters came with a longer median; the closer orbit breaks that coupling.
+    Still open: thermal inertia (afternoon-shifted, rotating emission), non-spherical
+    particles, and Chesley's exact definition of an escaping particle's lifetime (here: time
+    to 10 Brillouin radii).
 """
 
 from __future__ import annotations
@@ -102,7 +108,7 @@ _LITERATURE = LaunchModel(
     ),
     local_solar_time_h=Uniform(low=12.0 + 44.0 / 60.0, high=19.0),
     # calibrated against Chesley et al. 2020's tracked sample (module docstring)
-    speed_m_s=LogNormal(median=0.12, sigma=0.35, low=0.07, high=3.3),
+    speed_m_s=LogNormal(median=0.13, sigma=0.35, low=0.07, high=3.3),
     cone_half_angle_deg=90.0,
     cone_law="uniform",
     # launched sizes; the camera turns them into Chesley's tracked 0.22-6.1 cm, median 0.74 cm
