@@ -784,9 +784,7 @@ def eom(
             d = np.linalg.norm(rs)
             if srp_k_1au:
                 g = rn - rs
-                along = rn @ rs / d
-                shaded = r_sh > 0 and along < 0 and rn @ rn - along**2 < r_sh**2
-                if not shaded:
+                if not (r_sh > 0 and _pert.in_shadow(rn, rs, r_sh)):
                     ap += srp_k_1au * (AU / d) ** 2 * g / np.linalg.norm(g)
                 if thermal is not None:
                     _pert.add_thermal(rn, rs, srp_k_1au, AU, pert, ap)
