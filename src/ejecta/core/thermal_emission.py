@@ -109,7 +109,7 @@ def thermal_table() -> np.ndarray:
     """The table of G on the grid of ``TABLE_SHAPE`` -> (2, n_x, n_c) float64 (read-only).
 
     Node i, j is at x_i = i / (n_x - 1), c_j = -1 + 2 j / (n_c - 1). Built once per process
-    (~1 s); interpolated bilinearly by :func:`ejecta.core.perturbations.add_thermal`, whose
+    (~1.5 s); interpolated bilinearly by :func:`ejecta.core.perturbations.add_thermal`, whose
     error against the quadrature is below 5e-3 of the subsolar value (tests; largest near
     the terminator on the surface, where G has a kink).
     """

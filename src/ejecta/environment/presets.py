@@ -50,9 +50,10 @@
     campaigns, Hergenrother et al. 2020), and a particle counting as tracked after 45 min
     (9 frames at the 5 min cadence) of continuous track inside one window. Launch speeds
     log-normal, median 13 cm/s, sigma 0.35, cut to 0.07-3.3 m/s; directions isotropic over the
-    local hemisphere (cone 90 deg). The fit used seeds 1-2 over a grid of speed medians
-    (12-14 cm/s), orbit radii (1.25-1.75 km), windows (1-4 h every 9-12 h) and track lengths
-    (45-90 min); seeds 3-4 were held out.
+    local hemisphere (cone 90 deg). The fit used seeds 1-2 over speed medians of 12-14 cm/s
+    (sigma 0.25-0.5), launched size laws D^-2 to D^-3, particle densities 1190-2000 kg/m^3,
+    orbit radii of 1.0-1.75 km, windows of 1-4 h every 6-24 h and tracks of 30 min-3 h;
+    seeds 3-4 were held out.
 
     Result, 180 days, seeds 1-4 (``ejecta environment run --preset literature --days 180
     --seed S``; 5,800-7,300 launched and 175-209 tracked per seed, ~1.1 tracked per day):
