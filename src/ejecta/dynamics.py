@@ -46,6 +46,7 @@ __all__ = [
     "Status",
     "ThermalEmission",
     "eom",
+    "gravity_for_propagation",
     "integrator_for",
     "is_inside",
     "jacobi_constant",
@@ -321,6 +322,21 @@ def _dummy_grid() -> tuple:
 
 # ----------------------------------------------------------------------------------------------
 # Argument handling
+
+
+def gravity_for_propagation(body: Any, name: str, fast_exact_below_m: float | None) -> Any:
+    """The body's gravity model ``name``; for ``"fast"`` with the exact-polyhedron shell set to
+    ``fast_exact_below_m`` [m] (0: the grid down to the surface; None: the model's default
+    shell). The environment and mission rooms both propagate with it.
+
+    Raises
+    ------
+    KeyError
+        If ``name`` is not a registered gravity model.
+    """
+    if name == "fast" and fast_exact_below_m is not None:
+        return body.gravity_model(name, exact_below=fast_exact_below_m)
+    return body.gravity_model(name)
 
 
 def _gravity_of(body: Any, gravity: Any) -> Any:

@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ejecta.dynamics import propagate_batch
+from ejecta.dynamics import gravity_for_propagation, propagate_batch
 from ejecta.environment.config import (
     CameraConfig,
     DynamicsConfig,
@@ -175,9 +175,7 @@ def _propagate(
     if sun.epoch_tdb_s is not None:
         kwargs["epoch_tdb"] = sun.epoch_tdb_s
     horizon = dyn.t_max_s if t_max_s is None else t_max_s
-    gravity: Any = dyn.gravity
-    if gravity == "fast" and dyn.fast_exact_below_m is not None:
-        gravity = body.gravity_model("fast", exact_below=dyn.fast_exact_below_m)
+    gravity = gravity_for_propagation(body, dyn.gravity, dyn.fast_exact_below_m)
     return propagate_batch(
         body,
         r0_N,

@@ -110,11 +110,7 @@ class Providers:
         name = self.scenario.campaign.gravity
         shell = self.scenario.campaign.fast_exact_below_m
         try:
-            if name == "fast" and shell is not None:
-                # the grid near the surface too: the near-surface exact sum costs ~250x more
-                self.gravity = self.body.gravity_model(name, exact_below=shell)
-            else:
-                self.gravity = self.body.gravity_model(name)
+            self.gravity = dynamics.gravity_for_propagation(self.body, name, shell)
         except KeyError as err:
             raise ValueError(f"campaign.gravity: {err.args[0]}") from None
         self.sources["propagation"] = f"ejecta.dynamics (gravity={name}, exact shell {shell} m)"
