@@ -3,6 +3,9 @@ PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.ejecta-installed
+# The real OSIRIS-REx shape, when the shared data sit beside the checkout: its fast field is built
+# by the warm-up (~150 s on 2 cores) instead of inside a test.
+V20 := ../shared/data/bennu/g_12580mm_spc_obj_0000n00000_v020_noComments.obj
 
 .PHONY: run test lint format bench clean
 
@@ -18,21 +21,24 @@ run: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks
 	$(BIN)/ruff format --check src tests benchmarks
+	$(BIN)/lint-imports
 
 # Compile the numba kernels and build the fast field once, in 2 processes, before the 2 pytest
 # workers start (otherwise each compiles the same kernels: minutes on a cold machine).
 test: $(STAMP) lint
-	$(BIN)/ejecta cache warm --jobs 2
+	$(BIN)/ejecta cache warm --workers 2 $(if $(wildcard $(V20)),--shape $(V20))
 	$(BIN)/python -m pytest -n 2 -q
 
 format: $(STAMP)
 	$(BIN)/ruff format src tests benchmarks
 	$(BIN)/ruff check --fix src tests benchmarks
 
+# Side-by-side benchmarks; exits non-zero when a target is missed or an anchor is missing.
+# `make bench QUICK=1`: the short versions (same targets, fewer points/repeats; < 5 min).
 bench: $(STAMP)
 	$(BIN)/python -m pip install -q -e ".[test,bench]"
 	$(BIN)/python benchmarks/prepare_anchors.py
-	$(BIN)/python benchmarks/run_all.py
+	$(BIN)/python benchmarks/run_all.py $(if $(QUICK),--quick,)
 
 clean:
 	rm -rf $(VENV) results .pytest_cache

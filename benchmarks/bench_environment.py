@@ -12,7 +12,12 @@ total of the anchor is *extrapolated* as ratio x our full time (stated in the ou
 subsample's outcomes at that horizon are compared between both sides (an accuracy check of the
 fast path against the exact field).
 
-Run: ``.venv/bin/python benchmarks/bench_environment.py [--quick] [--shape PATH]``;
+Targets (exit 1 when one is missed): ours < 60 s for the 45-day population on 2 cores (a
+``--days D`` run is held to the same rate, 60 s x D / 45; ``--quick`` runs 5 days); every
+subsample particle has the same outcome on both sides. The v20 shape is required (exit 2 when it
+is missing; ``--shape default`` runs the built-in shape on request).
+
+Run: ``.venv/bin/python benchmarks/bench_environment.py [--quick] [--shape PATH|default]``;
 writes results/bench/environment.json.
 """
 
@@ -21,14 +26,21 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
+import sys
 import time
 import warnings
 from pathlib import Path
 
 import numpy as np
 
+from _common import Targets, machine_load
+
 REPO = Path(__file__).resolve().parents[1]
-V20 = REPO.parent / "shared" / "data" / "bennu" / "g_12580mm_spc_obj_0000n00000_v020_noComments.obj"
+V20 = (
+    Path(os.environ.get("EJECTA_SHARED_DATA", REPO.parent / "shared" / "data" / "bennu"))
+    / "g_12580mm_spc_obj_0000n00000_v020_noComments.obj"
+)
 
 
 def scipy_reference(body, row, t_max, rtol):
@@ -85,11 +97,13 @@ def scipy_reference(body, row, t_max, rtol):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--quick", action="store_true", help="5 days, 4 reference particles")
+    ap.add_argument("--quick", action="store_true", help="5 days, 3 reference particles, 3 h")
     ap.add_argument("--shape", default=str(V20))
     ap.add_argument("--days", type=float, default=None)
     ap.add_argument("--ref", type=int, default=None, help="reference subsample size")
-    ap.add_argument("--ref-hours", type=float, default=6.0, help="horizon of the ratio runs")
+    ap.add_argument(
+        "--ref-hours", type=float, default=None, help="horizon of the ratio runs (6; quick 3)"
+    )
     args = ap.parse_args()
     warnings.simplefilter("ignore")
     import numba
@@ -104,13 +118,22 @@ def main():
     )
 
     days = args.days or (5.0 if args.quick else 45.0)
-    n_ref = args.ref or (4 if args.quick else 12)
+    n_ref = args.ref or (3 if args.quick else 12)
+    if args.ref_hours is None:
+        args.ref_hours = 3.0 if args.quick else 6.0
     shape = Path(args.shape)
-    if shape.is_file():
+    if args.shape == "default":
+        body = Body.default("bennu")
+    elif shape.is_file():
         body = Body.from_obj(shape, units="km")
     else:
-        print(f"v20 shape not found at {shape}; using the built-in default body")
-        body = Body.default("bennu")
+        print(
+            f"shape not found at {shape} (set EJECTA_SHARED_DATA or --shape); pass"
+            " --shape default to run on the built-in body",
+            file=sys.stderr,
+        )
+        raise SystemExit(2)
+    load_before = machine_load("before")
     t_max = 7 * 86400.0
     dyn = DynamicsConfig(gravity="fast", t_max_s=t_max, rtol=1e-9)
     numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
@@ -157,7 +180,6 @@ def main():
         "ours_s": ours,
         "ours_warmup_s": warm,
         "numba_threads": numba.get_num_threads(),
-        "target_s": 60.0,
         "anchor": "scipy solve_ivp DOP853 + exact polyhedron (same rtol)",
         "ratio_subsample": int(len(rows)),
         "ratio_horizon_h": args.ref_hours,
@@ -193,9 +215,18 @@ def main():
         f"{ref_total:.0f} s; target: ours < 60 s)"
     )
     print(f"{'outcome agreement':>22}: {res['outcome_agreement']}")
+    res["load_before"], res["load_after"] = load_before, machine_load("after")
+    tg = Targets("bench_environment", quick=args.quick)
+    target_s = 60.0 * days / 45.0
+    res["target_s"] = target_s
+    tg.check(f"ours: {days:g}-day population, wall", ours, "<", target_s, "s")
+    tg.check("subsample outcomes agreeing with scipy (fraction)", agree / len(rows), ">=", 1.0)
+    tg.report()
+    res["targets"] = tg.as_dict()
     out = REPO / "results" / "bench"
     out.mkdir(parents=True, exist_ok=True)
     (out / "environment.json").write_text(json.dumps(res, indent=2, default=str))
+    raise SystemExit(tg.exit_code())
 
 
 if __name__ == "__main__":

@@ -8,8 +8,14 @@
    10 Brillouin radii (batch API on 2 threads, and per-call kernel cost from a jitted loop on one
    thread, as an integrator sees it) and its max relative error against the exact polyhedron.
 
+Targets (printed beside each figure; exit status 1 when one is missed, 2 when an anchor or the
+v20 shape is missing -- no silent fallback): fast model >= 1e6 accelerations/s on 2 threads and
+max relative error <= 1e-3 against the exact polyhedron at every altitude from 0 m to 10 R_B
+(issue 20); the exact polyhedron agrees with Basilisk and with ESA polyhedral-gravity to 1e-9.
+
 Run:  .venv/bin/python benchmarks/bench_gravity.py [--quick] [--default-shape]
-Writes results/bench/gravity.json. Timings on a shared machine are contended: compare ratios.
+(``--default-shape``: the built-in synthetic shape, on request only.) Writes
+results/bench/gravity.json. Timings on a shared machine are contended: compare ratios.
 """
 
 from __future__ import annotations
@@ -24,6 +30,8 @@ from pathlib import Path
 
 import numpy as np
 from numba import njit, set_num_threads
+
+from _common import Targets, machine_load, require_anchor
 
 REPO = Path(__file__).resolve().parents[1]
 V20 = (
@@ -86,64 +94,58 @@ def bench_polyhedron(body, n_pts, rng):
     set_num_threads(2)
     out["ejecta_2threads_per_s"] = _rate(lambda: poly.acceleration(pts), len(pts))
     a_ref = poly.acceleration(pts)
-    try:
-        from Basilisk.simulation import gravityEffector
+    gravityEffector = require_anchor("Basilisk.simulation.gravityEffector", "bsk")
 
-        m = gravityEffector.PolyhedralGravityModel()
-        m.muBody = body.mu
-        m.xyzVertex = body.shape.vertices.tolist()
-        m.orderFacet = (body.shape.faces + 1).tolist()
-        m.initializeParameters()
-        plist = [list(p) for p in pts]
-        m.computeField(plist[0])
-        res = {}
+    m = gravityEffector.PolyhedralGravityModel()
+    m.muBody = body.mu
+    m.xyzVertex = body.shape.vertices.tolist()
+    m.orderFacet = (body.shape.faces + 1).tolist()
+    m.initializeParameters()
+    plist = [list(p) for p in pts]
+    m.computeField(plist[0])
+    res = {}
 
-        def run_bsk():
-            res["a"] = np.array([np.asarray(m.computeField(p)).ravel() for p in plist])
+    def run_bsk():
+        res["a"] = np.array([np.asarray(m.computeField(p)).ravel() for p in plist])
 
-        out["basilisk_per_s"] = _rate(run_bsk, len(pts), repeat=2, key="basilisk")
-        # Interleave one more round of ours so both sides see similar contention.
-        set_num_threads(1)
-        out["ejecta_1thread_per_s"] = max(
-            out["ejecta_1thread_per_s"], _rate(lambda: poly.acceleration(pts), len(pts), key="e2")
-        )
-        CPU_RATES["ejecta"] = max(CPU_RATES["ejecta"], CPU_RATES.pop("e2"))
-        set_num_threads(2)
-        out["basilisk_max_rel_diff"] = float(
-            np.max(np.linalg.norm(res["a"] - a_ref, axis=1) / np.linalg.norm(a_ref, axis=1))
-        )
-    except ImportError as err:
-        out["basilisk_error"] = str(err)
-    try:
-        import polyhedral_gravity as pg
+    out["basilisk_per_s"] = _rate(run_bsk, len(pts), repeat=2, key="basilisk")
+    # Interleave one more round of ours so both sides see similar contention.
+    set_num_threads(1)
+    out["ejecta_1thread_per_s"] = max(
+        out["ejecta_1thread_per_s"], _rate(lambda: poly.acceleration(pts), len(pts), key="e2")
+    )
+    CPU_RATES["ejecta"] = max(CPU_RATES["ejecta"], CPU_RATES.pop("e2"))
+    set_num_threads(2)
+    out["basilisk_max_rel_diff"] = float(
+        np.max(np.linalg.norm(res["a"] - a_ref, axis=1) / np.linalg.norm(a_ref, axis=1))
+    )
+    pg = require_anchor("polyhedral_gravity", "polyhedral-gravity")
 
-        # Its mesh-integrity check misfires with metre coordinates: build it in km.
-        poly_esa = pg.Polyhedron(
-            (body.shape.vertices / 1e3, body.shape.faces),
-            body.density * 1e9,
-            pg.NormalOrientation.OUTWARDS,
-            pg.PolyhedronIntegrity.VERIFY,
-            pg.MetricUnit.KILOMETER,
-        )
-        ev = pg.GravityEvaluable(poly_esa)
-        pk = pts / 1e3
-        res = {}
+    # Its mesh-integrity check misfires with metre coordinates: build it in km.
+    poly_esa = pg.Polyhedron(
+        (body.shape.vertices / 1e3, body.shape.faces),
+        body.density * 1e9,
+        pg.NormalOrientation.OUTWARDS,
+        pg.PolyhedronIntegrity.VERIFY,
+        pg.MetricUnit.KILOMETER,
+    )
+    ev = pg.GravityEvaluable(poly_esa)
+    pk = pts / 1e3
+    res = {}
 
-        def run_esa(par):
-            r = ev(pk, parallel=par)
-            res["a"] = np.array([x[1] for x in r])
+    def run_esa(par):
+        r = ev(pk, parallel=par)
+        res["a"] = np.array([x[1] for x in r])
 
-        out["esa_1thread_per_s"] = _rate(lambda: run_esa(False), len(pts), repeat=1, key="esa")
-        out["esa_parallel_per_s"] = _rate(lambda: run_esa(True), len(pts), repeat=1)
-        a = res["a"]
-        # ESA returns -grad(potential) in its own sign/unit convention: fit the scale once.
-        scale = float(np.median(np.einsum("ij,ij->i", a_ref, a) / np.einsum("ij,ij->i", a, a)))
-        out["esa_scale_to_si"] = scale
-        out["esa_max_rel_diff"] = float(
-            np.max(np.linalg.norm(scale * a - a_ref, axis=1) / np.linalg.norm(a_ref, axis=1))
-        )
-    except ImportError as err:
-        out["esa_error"] = str(err)
+    out["esa_1thread_per_s"] = _rate(lambda: run_esa(False), len(pts), repeat=1, key="esa")
+    out["esa_parallel_per_s"] = _rate(lambda: run_esa(True), len(pts), repeat=1)
+    a = res["a"]
+    # ESA returns -grad(potential) in its own sign/unit convention: fit the scale once.
+    scale = float(np.median(np.einsum("ij,ij->i", a_ref, a) / np.einsum("ij,ij->i", a, a)))
+    out["esa_scale_to_si"] = scale
+    out["esa_max_rel_diff"] = float(
+        np.max(np.linalg.norm(scale * a - a_ref, axis=1) / np.linalg.norm(a_ref, axis=1))
+    )
     return out
 
 
@@ -154,7 +156,8 @@ def bench_fast(body, n_pts, n_err, rng):
     rb = body.shape.max_radius
     out = {
         "spacing_m": fast.spacing,
-        "exact_below_m": fast.options["exact_below"],
+        "exact_below_m": fast.options.get("exact_below", float("nan")),
+        "options": {k: v for k, v in fast.options.items() if not isinstance(v, np.ndarray)},
         "from_cache": fast.from_cache,
         "precompute_s": fast.precompute_seconds,
         "precompute_cpu_s": fast.precompute_cpu_seconds,
@@ -199,13 +202,24 @@ def main(argv=None):
     sys.path.insert(0, str(REPO / "src"))
     from ejecta.body import Body
 
+    # Anchors first: a missing one stops the benchmark before any timing (exit 2).
+    require_anchor("Basilisk.simulation.gravityEffector", "bsk")
+    require_anchor("polyhedral_gravity", "polyhedral-gravity")
     rng = np.random.default_rng(2024)
-    if args.default_shape or not V20.is_file():
-        body, shape_name = Body.default("bennu"), "synthetic default"
+    if args.default_shape:
+        body, shape_name = Body.default("bennu"), "synthetic default (--default-shape)"
+    elif not V20.is_file():
+        print(
+            f"v20 shape not found at {V20} (set EJECTA_SHARED_DATA); the benchmark is defined on"
+            " v20 -- pass --default-shape to run it on the built-in shape instead",
+            file=sys.stderr,
+        )
+        return 2
     else:
         body, shape_name = Body.from_obj(V20, units="km", density=1190.0), "v20 (12,288 facets)"
     n_poly = 300 if args.quick else 2000
     res = {"shape": shape_name, "machine": platform.platform(), "cpus": os.cpu_count()}
+    res["load_before"] = machine_load("before")
     res["polyhedron"] = bench_polyhedron(body, n_poly, rng)
     print("polyhedron done:", json.dumps(res["polyhedron"]), flush=True)
     res["fast"] = bench_fast(
@@ -258,11 +272,23 @@ def main(argv=None):
     print("  max relative error vs exact polyhedron (target <= 1e-3):")
     for k, v in f["max_rel_error"].items():
         print(f"    {k:10s} {v:.2e}")
+    res["load_after"] = machine_load("after")
+    tg = Targets("bench_gravity", quick=args.quick)
+    tg.check("fast: batch accelerations/s, 2 threads", f["batch_2threads_per_s"], ">=", 1e6, "/s")
+    for k, v in f["max_rel_error"].items():
+        tg.check(f"fast: max rel. error vs exact polyhedron, {k}", v, "<=", 1e-3)
+    tg.check("polyhedron: max rel. diff vs Basilisk", p["basilisk_max_rel_diff"], "<=", 1e-9)
+    tg.check(
+        "polyhedron: max rel. diff vs ESA polyhedral-gravity", p["esa_max_rel_diff"], "<=", 1e-9
+    )
+    tg.report()
+    res["targets"] = tg.as_dict()
     out = REPO / "results" / "bench"
     out.mkdir(parents=True, exist_ok=True)
-    (out / "gravity.json").write_text(json.dumps(res, indent=2))
+    (out / "gravity.json").write_text(json.dumps(res, indent=2, default=str))
     print(f"\nwrote {out / 'gravity.json'}")
+    return tg.exit_code()
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -11,6 +11,11 @@ the same inputs is printed alongside. Writes results/bench/guidance.json.
 Without a trained paper model (results/guidance/paper/model.npz from
 ``ejecta guidance train scenarios/guidance_paper.toml``) the seven raw-input networks are timed
 with untrained weights of the same shape (cost does not depend on the weight values).
+
+Targets (exit 1 when one is missed): the shipped model's rms per velocity component on its own
+10,000-problem test set (seed 2024, stream 2) <= 0.0065 cm/s (CHANGELOG #6: 0.0064 cm/s), with no
+more weights than the paper's seven networks (1911). Whether the paper's networks are cheaper
+than Lambert is a finding, printed as a verdict, not a target of ours.
 """
 
 from __future__ import annotations
@@ -27,6 +32,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
+from _common import Targets, machine_load  # noqa: E402
 from ejecta.core import lambert as core_lambert  # noqa: E402
 from ejecta.core import mlp  # noqa: E402
 from ejecta.guidance import Surrogate, generate_dataset, load_default_surrogate  # noqa: E402
@@ -76,6 +82,7 @@ def main():
     ap.add_argument("--paper-model", default="results/guidance/paper/model.npz")
     ap.add_argument("--out", default="results/bench/guidance.json")
     args = ap.parse_args()
+    load_before = machine_load("before")
     rep = 10 if args.quick else 100
     data = generate_dataset(args.n, 123, stream=5)
     r1, r2, tof = data["r1"], data["r2"], data["tof"]
@@ -156,6 +163,15 @@ def main():
     print(
         f"verdict: the paper's networks are {verdict} than solve_batch here ({cheaper / ref:.2f}x)"
     )
+    test_set = generate_dataset(10_000, 2024, stream=2)
+    t1, t2, _ = best_model.predict(test_set["r1"], test_set["r2"], test_set["tof"])
+    comp = np.concatenate([t1 - test_set["v1"], t2 - test_set["v2"]], axis=1)
+    rms_test = float(100 * np.sqrt(np.mean(comp**2)))
+    load_after = machine_load("after")
+    tg = Targets("bench_guidance", quick=args.quick)
+    tg.check("shipped model rms on its test set", rms_test, "<=", 0.0065, "cm/s")
+    tg.check("shipped model weights", best_model.n_weights, "<=", 1911)
+    tg.report()
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(
@@ -167,6 +183,9 @@ def main():
                 "accuracy": acc,
                 "ops": ops,
                 "verdict_paper_nets": verdict,
+                "targets": tg.as_dict(),
+                "load_before": load_before,
+                "load_after": load_after,
                 "machine": platform.platform(),
                 "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
             },
@@ -174,7 +193,8 @@ def main():
         )
     )
     print(f"wrote {out}")
+    return tg.exit_code()
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -6,6 +6,11 @@ and writes results/bench/lambert.json. Timings are the best of several repeats (
 shared). pykep's wheel lacks trajopt/gym/tops/*.json: create them ('{}') in site-packages if the
 import fails.
 
+Targets (exit 1 when one is missed; exit 2 when pykep or lamberthub cannot be imported):
+solve_batch <= 200 ns/solve (CHANGELOG #3: ~185 ns); the solutions close (Kepler-propagated) to
+1e-9 and agree with pykep's and lamberthub's to 1e-8 (relative |dv1|); pykep per solve at least
+5x slower than solve_batch (CHANGELOG #3: 8x).
+
     .venv/bin/python benchmarks/bench_lambert.py [--quick] [--n 2000]
 """
 
@@ -22,6 +27,7 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
+from _common import Targets, machine_load, require_anchor  # noqa: E402
 from ejecta.core import lambert as core  # noqa: E402
 from ejecta.core.kepler import propagate_kepler_batch  # noqa: E402
 from ejecta.lambert import solve, solve_batch  # noqa: E402
@@ -59,6 +65,11 @@ def main():
     n = args.n
     rep_fast = 20 if args.quick else 200
     rep_slow = 2 if args.quick else 7
+    pk = require_anchor("pykep", "pykep==3.0.1 (then benchmarks/prepare_anchors.py)")
+    lamberthub = require_anchor("lamberthub", "lamberthub==1.0.0")
+    from lamberthub import izzo2015
+
+    load_before = machine_load("before")
     r1, r2, tof = problems(n)
     rows = {}
 
@@ -82,56 +93,43 @@ def main():
     rows["ejecta solve (scalar, Python loop)"] = best_time(scalar, rep_slow)
 
     anchors = {}
-    try:
-        import pykep as pk
 
-        def pykep_loop():
-            for i in range(n):
-                _ = pk.lambert_problem(r1[i], r2[i], tof[i], MU, False, 0).v0
+    def pykep_loop():
+        for i in range(n):
+            _ = pk.lambert_problem(r1[i], r2[i], tof[i], MU, False, 0).v0
 
-        rows["pykep 3.0.1 lambert_problem (per problem)"] = best_time(pykep_loop, rep_slow)
-        pv = np.array(
-            [pk.lambert_problem(r1[i], r2[i], tof[i], MU, False, 0).v0[0] for i in range(n)]
-        )
-        anchors["pykep_max_rel_dv1"] = float(
-            np.max(np.linalg.norm(pv - v1, axis=1) / np.linalg.norm(v1, axis=1))
-        )
-        anchors["pykep_version"] = pk.__version__
-    except Exception as err:  # anchors are optional: report, do not fail
-        anchors["pykep_error"] = repr(err)
-    try:
-        import lamberthub
-        from lamberthub import izzo2015
+    rows["pykep 3.0.1 lambert_problem (per problem)"] = best_time(pykep_loop, rep_slow)
+    pv = np.array([pk.lambert_problem(r1[i], r2[i], tof[i], MU, False, 0).v0[0] for i in range(n)])
+    anchors["pykep_max_rel_dv1"] = float(
+        np.max(np.linalg.norm(pv - v1, axis=1) / np.linalg.norm(v1, axis=1))
+    )
+    anchors["pykep_version"] = pk.__version__
 
-        def lh_kw():
-            for i in range(n):
-                izzo2015(mu=MU, r1=r1[i], r2=r2[i], tof=tof[i], M=0, prograde=True, low_path=True)
+    def lh_kw():
+        for i in range(n):
+            izzo2015(mu=MU, r1=r1[i], r2=r2[i], tof=tof[i], M=0, prograde=True, low_path=True)
 
-        def lh_pos():
-            for i in range(n):
-                izzo2015(MU, r1[i], r2[i], tof[i], 0, True, True, 35, 1e-5, 1e-7)
+    def lh_pos():
+        for i in range(n):
+            izzo2015(MU, r1[i], r2[i], tof[i], 0, True, True, 35, 1e-5, 1e-7)
 
-        rows["lamberthub izzo2015 (positional)"] = best_time(lh_pos, rep_slow)
-        nk = min(n, 200)
-        r1k, r2k, tofk = r1[:nk], r2[:nk], tof[:nk]
+    rows["lamberthub izzo2015 (positional)"] = best_time(lh_pos, rep_slow)
+    nk = min(n, 200)
+    r1k, r2k, tofk = r1[:nk], r2[:nk], tof[:nk]
 
-        def lh_kw_small():
-            for i in range(nk):
-                izzo2015(
-                    mu=MU, r1=r1k[i], r2=r2k[i], tof=tofk[i], M=0, prograde=True, low_path=True
-                )
+    def lh_kw_small():
+        for i in range(nk):
+            izzo2015(mu=MU, r1=r1k[i], r2=r2k[i], tof=tofk[i], M=0, prograde=True, low_path=True)
 
-        rows["lamberthub izzo2015 (keyword)"] = best_time(lh_kw_small, rep_slow) * n / nk
-        lv = np.array(
-            [izzo2015(MU, r1[i], r2[i], tof[i], 0, True, True, 35, 1e-5, 1e-7)[0] for i in range(n)]
-        )
-        anchors["lamberthub_max_rel_dv1"] = float(
-            np.max(np.linalg.norm(lv - v1, axis=1) / np.linalg.norm(v1, axis=1))
-        )
-        anchors["lamberthub_version"] = getattr(lamberthub, "__version__", "1.0.0")
-        del lh_kw
-    except Exception as err:
-        anchors["lamberthub_error"] = repr(err)
+    rows["lamberthub izzo2015 (keyword)"] = best_time(lh_kw_small, rep_slow) * n / nk
+    lv = np.array(
+        [izzo2015(MU, r1[i], r2[i], tof[i], 0, True, True, 35, 1e-5, 1e-7)[0] for i in range(n)]
+    )
+    anchors["lamberthub_max_rel_dv1"] = float(
+        np.max(np.linalg.norm(lv - v1, axis=1) / np.linalg.norm(v1, axis=1))
+    )
+    anchors["lamberthub_version"] = getattr(lamberthub, "__version__", "1.0.0")
+    del lh_kw
 
     ours = rows["ejecta solve_batch (serial numba)"]
     print(f"Lambert, {n} random zero-rev Bennu problems, one core, best of repeats")
@@ -147,10 +145,15 @@ def main():
         print(f"{k}: {v}")
     target = 200.0
     ns_ours = ours / n * 1e9
-    print(
-        f"target <= {target:.0f} ns/solve: "
-        f"{'met' if ns_ours <= target else 'NOT met'} ({ns_ours:.0f})"
-    )
+    load_after = machine_load("after")
+    tg = Targets("bench_lambert", quick=args.quick)
+    tg.check("ejecta solve_batch ns/solve", ns_ours, "<=", target, "ns")
+    tg.check("closure |r(tof) - r2| / |r2| (max)", closure, "<=", 1e-9)
+    tg.check("max rel |dv1| vs pykep", anchors["pykep_max_rel_dv1"], "<=", 1e-8)
+    tg.check("max rel |dv1| vs lamberthub", anchors["lamberthub_max_rel_dv1"], "<=", 1e-8)
+    pk_ratio = rows["pykep 3.0.1 lambert_problem (per problem)"] / ours
+    tg.check("pykep time / solve_batch time", pk_ratio, ">=", 5.0, "x")
+    tg.report()
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(
@@ -163,6 +166,9 @@ def main():
                 "closure_max_rel": closure,
                 "anchors": anchors,
                 "target_ns": target,
+                "targets": tg.as_dict(),
+                "load_before": load_before,
+                "load_after": load_after,
                 "machine": platform.platform(),
                 "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
             },
@@ -170,7 +176,8 @@ def main():
         )
     )
     print(f"wrote {out}")
+    return tg.exit_code()
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

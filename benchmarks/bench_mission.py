@@ -1,7 +1,10 @@
 """Capture-campaign throughput: attempts per second per core, 1 vs 2 dask workers, where time goes.
 
 There is no external anchor for an end-to-end capture attempt; the side-by-side figures are
-(a) ejecta's serial throughput against the issue's target of 1 attempt/s/core, and (b) the
+(a) ejecta's serial throughput with the full chain (simulated terminal approach and docking)
+against issue 15's target of 20 attempts/s per core, measured per CPU-second of this process
+(so that a core shared with other processes does not count against it; the wall-clock rate is
+printed beside it), and (b) the
 steady-state throughput of a 2-worker LocalCluster against a 1-worker one in the same process
 (target >= 1.7x). "Steady state" excludes cluster start-up and each worker's first batch (numba
 cache loads, shape tables), which the script reports separately.
@@ -11,41 +14,58 @@ Usage: ``python benchmarks/bench_mission.py [--quick]``; writes ``results/bench/
 
 from __future__ import annotations
 
-import argparse
-import json
-import shutil
-import tempfile
-import time
-from pathlib import Path
+import os
 
-import numpy as np
+# One core means one thread: numba's and BLAS's thread pools spin on the other cores (measured:
+# 1.22 CPU-seconds per wall-second and 15 attempts per CPU-second with the default pools, 30
+# with one thread). Set before numpy/numba are imported; the dask workers inherit it.
+for _var in ("OMP_NUM_THREADS", "NUMBA_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
-from ejecta.mission import load_scenario, run_attempt
-from ejecta.mission.campaign import load_attempts, run_campaign
-from ejecta.mission.providers import get_providers
+import argparse  # noqa: E402
+import json  # noqa: E402
+import shutil  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
 
-PHASES = ("particle", "detect", "schedule", "track", "intercept", "terminal", "return")
+import numpy as np  # noqa: E402
+
+from ejecta.mission import load_scenario, run_attempt  # noqa: E402
+from ejecta.mission.attempt import WALL_PHASES as PHASES  # noqa: E402
+from ejecta.mission.campaign import load_attempts, run_campaign  # noqa: E402
+from ejecta.mission.context import get_context  # noqa: E402
+
+#: Issue 15: attempts per second per core with the full chain.
+TARGET_PER_CORE = 20.0
+#: Issue 9: 2 workers against 1.
+TARGET_RATIO = 1.7
 
 
 def serial(n: int, seed: int) -> dict:
     scen = load_scenario(**{"campaign.seed": seed})
     t0 = time.perf_counter()
-    get_providers(scen)
-    # warm-up until some attempt has flown every phase (numba caches, shape table, nav kernels)
-    for i in range(10_000, 10_060):
-        if np.isfinite(run_attempt(scen, i)["t_docked_s"]):
+    get_context(scen)
+    # warm-up until some attempt has reached contact (numba caches: integrator, nav, terminal)
+    for i in range(10_000, 10_080):
+        if np.isfinite(run_attempt(scen, i)["t_contact_s"]):
             break
     warm = time.perf_counter() - t0
     rows = []
     t0 = time.perf_counter()
+    c0 = time.process_time()
     for i in range(n):
         rows.append(run_attempt(scen, i))
     dt = time.perf_counter() - t0
+    cpu = time.process_time() - c0
     where = {p: float(np.mean([r[f"wall_{p}_s"] for r in rows])) for p in PHASES}
     return {
         "attempts": n,
         "wall_s": dt,
         "attempts_per_s": n / dt,
+        "cpu_s": cpu,
+        "attempts_per_cpu_s": n / cpu,
+        "reached_contact": int(sum(np.isfinite(r["t_contact_s"]) for r in rows)),
         "warmup_s": warm,
         "mean_phase_s": where,
         "success_rate": float(np.mean([r["success"] for r in rows])),
@@ -96,10 +116,15 @@ def main() -> int:
     n_camp, batch = (24, 2) if args.quick else (96, 4)
 
     s = serial(n_serial, args.seed)
+    per_core = s["attempts_per_cpu_s"]
     print(
-        f"serial, one core: {s['attempts_per_s']:.2f} attempts/s "
-        f"(target >= 1.00; ratio {s['attempts_per_s']:.2f}x), warm-up {s['warmup_s']:.1f} s, "
-        f"success rate {100 * s['success_rate']:.0f}% over {s['attempts']}"
+        f"serial, one core: {per_core:.2f} attempts per CPU-second (target >= "
+        f"{TARGET_PER_CORE:.0f}; ratio {per_core / TARGET_PER_CORE:.2f}x) "
+        f"[{'met' if per_core >= TARGET_PER_CORE else 'NOT met'}]; wall clock "
+        f"{s['attempts_per_s']:.2f} attempts/s (CPU share {s['cpu_s'] / s['wall_s']:.2f}: "
+        f"{'cores shared' if s['cpu_s'] < 0.9 * s['wall_s'] else 'not shared'}); warm-up "
+        f"{s['warmup_s']:.1f} s; {s['reached_contact']} of {s['attempts']} reached contact, "
+        f"success rate {100 * s['success_rate']:.0f}%"
     )
     tot = sum(s["mean_phase_s"].values())
     print("where the time goes (mean per attempt):")
@@ -119,7 +144,7 @@ def main() -> int:
         f"(total {c2['total_wall_s']:.1f} s incl. {c2['startup_and_first_batches_s']:.1f} s)"
     )
     print(
-        f"2 vs 1 workers: {ratio:.2f}x (target >= 1.7x); worker CPU utilisation in the "
+        f"2 vs 1 workers: {ratio:.2f}x (target >= {TARGET_RATIO}x); worker CPU utilisation in the "
         f"steady phase: 1 worker {np.round(c1['worker_cpu_utilisation'], 2).tolist()}, "
         f"2 workers {np.round(c2['worker_cpu_utilisation'], 2).tolist()} "
         "(< 1 means the cores were shared with other processes)"
@@ -131,7 +156,8 @@ def main() -> int:
     projected = 2 * per_cpu2 / per_cpu1
     print(
         f"attempts per worker CPU-second: 1 worker {per_cpu1:.2f}, 2 workers {per_cpu2:.2f} "
-        f"-> projected 2-worker speed-up on two free cores {projected:.2f}x"
+        f"-> projected 2-worker speed-up on two free cores {projected:.2f}x "
+        f"[{'met' if projected >= TARGET_RATIO else 'NOT met'}]"
     )
     out = Path("results/bench")
     out.mkdir(parents=True, exist_ok=True)
@@ -141,13 +167,16 @@ def main() -> int:
         "dask_2": c2,
         "ratio_2_vs_1": ratio,
         "projected_ratio_free_cores": projected,
-        "target_attempts_per_s_per_core": 1.0,
-        "target_ratio": 1.7,
+        "target_attempts_per_s_per_core": TARGET_PER_CORE,
+        "target_ratio": TARGET_RATIO,
         "quick": args.quick,
     }
     (out / "mission.json").write_text(json.dumps(result, indent=2))
     print(f"-> {out / 'mission.json'}")
-    return 0
+    ok = per_core >= TARGET_PER_CORE and projected >= TARGET_RATIO
+    if not ok:
+        print("TARGET NOT MET")
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":

@@ -1,8 +1,11 @@
 """Navigation benchmarks: one 18-state EKF cycle vs filterpy 2.0.0, and the 10-hour paper track.
 
 Run: .venv/bin/python benchmarks/bench_nav.py [--quick]. Prints ours vs the anchor side by side
-with the ratio and writes results/bench/nav.json. Both sides run in this process, one after the
-other, on the same model (the paper's 18-state filter with a 3-component LOS measurement).
+with the ratio and writes results/bench/nav.json. Targets (exit 1 when one is missed, 2 when
+filterpy cannot be imported): one 18-state EKF cycle <= 10 us and faster than filterpy's; the
+10 h paper track at 10 s frames < 0.5 s for each of the three filters timed. Both sides run in
+this process, one after the other, on the same model (the paper's 18-state filter with a
+3-component LOS measurement).
 """
 
 from __future__ import annotations
@@ -14,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from _common import Targets, machine_load, require_anchor
 from ejecta.core import nav as K
 from ejecta.nav import NavFilter, NavScenario, make_truth, simulate_los
 from ejecta.nav.filters import _augment18
@@ -28,10 +32,12 @@ def best_of(fn, repeat):
     return min(ts)
 
 
-def main() -> None:
+def main() -> None:  # exits with the targets' status
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args()
+    require_anchor("filterpy.kalman", "filterpy==2.0.0")
+    load_before = machine_load("before")
     rep = 3 if args.quick else 7
     cfg = NavScenario(frame_interval_s=10.0)
     truth = make_truth(cfg)
@@ -118,9 +124,18 @@ def main() -> None:
     )
     for k, v in res.items():
         print(f"{'10 h track, 10 s frames, ' + k:44s} {v:8.3f} s   (target < 0.5 s)")
+    out["load_before"], out["load_after"] = load_before, machine_load("after")
+    tg = Targets("bench_nav", quick=args.quick)
+    tg.check("18-state EKF cycle, ours", c["ours"], "<=", 10.0, "us")
+    tg.check("filterpy cycle / ours", c["ratio_filterpy_over_ours"], ">", 1.0, "x")
+    for k, v in res.items():
+        tg.check(f"10 h track at 10 s frames, {k}", v, "<", 0.5, "s")
+    tg.report()
+    out["targets"] = tg.as_dict()
     p = Path("results/bench")
     p.mkdir(parents=True, exist_ok=True)
     (p / "nav.json").write_text(json.dumps(out, indent=2))
+    raise SystemExit(tg.exit_code())
 
 
 if __name__ == "__main__":

@@ -14,6 +14,11 @@ B. a stronger anchor: the model's numba kernel called directly from the Python r
 Agreement: final positions of the two, and for impacts how far SciPy's position at our impact
 time is from the surface. Writes results/bench/propagation.json.
 
+Targets (issue 20; exit 1 when one is missed, exit 2 when heyoka cannot be imported):
+``propagate_batch`` on 2 threads >= 20x faster than A and >= 5x faster than B, at the same
+tolerance; SciPy's position at our impact times within 5 mm of the surface (the same impacts,
+to half the diameter of the smallest 1 cm particle; measured 1.9 mm in a quick run).
+
     .venv/bin/python benchmarks/bench_propagation.py [--quick] [--n 200] [--gravity fast]
 """
 
@@ -29,6 +34,7 @@ import numba
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from _common import Targets, machine_load, require_anchor
 from ejecta.body import Body
 from ejecta.core import surface as S
 from ejecta.dynamics import Outcome, eom, propagate_batch, surface_grid
@@ -80,11 +86,7 @@ def surface_gap(body, p_b):
 
 def heyoka_section(body, r0, v0, t_max, rtol, repeats):
     """C: point-mass field (expressible in heyoka): ejecta vs SciPy (kernel) vs heyoka Taylor."""
-    try:
-        import heyoka as hy
-    except ImportError:
-        print("C) heyoka not installed: skipped")
-        return None
+    hy = require_anchor("heyoka", "heyoka")
     n = r0.shape[0]
     model = body.gravity_model("point_mass")
     res, t_ours = run_ours(body, r0, v0, t_max, model, rtol, 1, repeats)
@@ -153,6 +155,8 @@ def main():
     args = ap.parse_args()
     n = 40 if args.quick else args.n
     repeats = 1 if args.quick else 3
+    require_anchor("heyoka", "heyoka")
+    load_before = machine_load("before")
 
     body = Body.default("bennu")
     opts = {} if args.exact_below is None else {"exact_below": args.exact_below}
@@ -167,7 +171,7 @@ def main():
     atol = np.asarray(res2.info["atol"])
 
     # Anchor A (the issue's): SciPy with the gravity model's Python API, on a subset (slow).
-    m = min(n, args.n_model_api)
+    m = min(n, 8 if args.quick else args.n_model_api)
     f_api = eom(body, model, frame="inertial", spin_accel=body.spin_accel)
     end_api, t_api, _ = scipy_run(f_api, r0[:m], v0[:m], res2.t_end[:m], args.rtol, atol)
     _, t_sub2 = run_ours(body, r0[:m], v0[:m], args.t_max, model, args.rtol, None, repeats)
@@ -259,10 +263,20 @@ def main():
         "impact_gap_median_m": float(np.median(np.abs(gap))) if gap.size else None,
     }
     out["point_mass_heyoka"] = heyoka_section(body, r0, v0, args.t_max, args.rtol, repeats)
+    out["load_before"], out["load_after"] = load_before, machine_load("after")
+    tg = Targets("bench_propagation", quick=args.quick)
+    tg.check(f"A: scipy + model API / ours ({nt} threads)", t_api / t_sub2, ">=", 20.0, "x")
+    tg.check(f"B: scipy + kernel / ours ({nt} threads)", t_sp / t2, ">=", 5.0, "x")
+    if gap.size:
+        tg.check("scipy at our impact times: max |gap to surface|", np.max(np.abs(gap)), "<=",
+                 5e-3, "m")  # fmt: skip
+    tg.report()
+    out["targets"] = tg.as_dict()
     path = Path(args.out)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(out, indent=2))
     print(f"wrote {path}")
+    raise SystemExit(tg.exit_code())
 
 
 if __name__ == "__main__":

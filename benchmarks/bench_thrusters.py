@@ -10,6 +10,11 @@ Run: .venv/bin/python benchmarks/bench_thrusters.py [--quick]
    issue's targets (worst single-failure radius 0.109 / 0.292 / 0.900) and the "feasible 9-thruster
    layout from an unseeded start within 2 minutes" requirement.
 Writes results/bench/thrusters.json (and the designed layouts next to it).
+
+Targets (exit 1 when one is missed; exit 2 when Basilisk cannot be imported): each design's
+worst single-failure radius above the issue's target and a first feasible layout within 120 s;
+exact radii equal to the numpy/SVD reference to 1e-9; both allocators meet the commanded torque
+to 1e-9 N m.
 """
 
 from __future__ import annotations
@@ -21,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from _common import Targets, machine_load, require_anchor
 from ejecta.core.thrusters import subsets
 from ejecta.thrusters import (
     check,
@@ -85,22 +91,19 @@ def bench_allocation(n_calls: int) -> dict:
     rng = np.random.default_rng(0)
     torques = rng.normal(size=(n_calls, 3)) * 0.02  # inside the 0.2 N m per-axis authority
     rows = {}
-    try:
-        bsk = _basilisk_mapper(lay)
-        bsk(torques[0])
-        t0 = time.perf_counter()
-        f_b = np.array([bsk(t) for t in torques])
-        dt_b = (time.perf_counter() - t0) / n_calls
-        w = f_b @ T.T
-        rows["basilisk_thrForceMapping"] = {
-            "s_per_call": dt_b,
-            "torque_err_max_n_m": float(np.max(np.abs(w[:, 3:] - torques))),
-            "net_force_max_n": float(np.max(np.abs(w[:, :3]))),
-            "mean_total_thrust_n": float(f_b.sum(axis=1).mean()),
-            "max_thrust_over_limit": float(np.max(f_b) - 1.0),
-        }
-    except Exception as err:  # noqa: BLE001 - the anchor is optional
-        rows["basilisk_thrForceMapping"] = {"error": repr(err)}
+    bsk = _basilisk_mapper(lay)
+    bsk(torques[0])
+    t0 = time.perf_counter()
+    f_b = np.array([bsk(t) for t in torques])
+    dt_b = (time.perf_counter() - t0) / n_calls
+    w = f_b @ T.T
+    rows["basilisk_thrForceMapping"] = {
+        "s_per_call": dt_b,
+        "torque_err_max_n_m": float(np.max(np.abs(w[:, 3:] - torques))),
+        "net_force_max_n": float(np.max(np.abs(w[:, :3]))),
+        "mean_total_thrust_n": float(f_b.sum(axis=1).mean()),
+        "max_thrust_over_limit": float(np.max(f_b) - 1.0),
+    }
     for name in ("pinv_null", "lp"):
         alloc = make_allocator(name, lay)
         cmds = np.hstack([np.zeros((n_calls, 3)), torques])
@@ -189,7 +192,8 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
     quick = args.quick
-    result = {"quick": quick}
+    require_anchor("Basilisk.fswAlgorithms.thrForceMapping", "bsk")
+    result = {"quick": quick, "load_before": machine_load("before")}
     result["allocation"] = alloc = bench_allocation(200 if quick else 1000)
     print("== torque-only allocation, pure-couple 12 (per call) ==")
     for name, row in alloc.items():
@@ -221,9 +225,29 @@ def main() -> None:
             f"{row['target']}, ratio {row['ratio_to_target']:.2f}), first feasible at "
             f"{row['first_feasible_s']} s, total {row['elapsed_s']:.0f} s"
         )
+    result["load_after"] = machine_load("after")
+    tg = Targets("bench_thrusters", quick=quick)
+    for n, row in des.items():
+        r_wf = row["worst_failure_radius"]
+        tg.check(f"design N={n}: worst-failure radius", r_wf, ">", row["target"])
+        ff = row["first_feasible_s"]
+        if ff is None:
+            tg.fail(f"design N={n}: first feasible layout", "no feasible layout found")
+        else:
+            tg.check(f"design N={n}: first feasible layout", ff, "<=", 120.0, "s")
+    for label, row in rad.items():
+        tg.check(f"radius {label}: |ours - numpy/SVD|", row["radius_abs_diff"], "<=", 1e-9)
+        tg.check(f"failure radii {label}: max |ours - numpy/SVD|", row["failure_radii_abs_diff"],
+                 "<=", 1e-9)  # fmt: skip
+    for name in ("pinv_null", "lp"):
+        tg.check(f"allocation {name}: max torque error", alloc[name]["torque_err_max_n_m"], "<=",
+                 1e-9, "N m")  # fmt: skip
+    tg.report()
+    result["targets"] = tg.as_dict()
     OUT.mkdir(parents=True, exist_ok=True)
     (OUT / "thrusters.json").write_text(json.dumps(result, indent=2))
     print(f"wrote {OUT / 'thrusters.json'}")
+    raise SystemExit(tg.exit_code())
 
 
 if __name__ == "__main__":

@@ -10,6 +10,11 @@ particles for the median lifetime).
 
 Run: ``.venv/bin/python benchmarks/check_literature_preset.py [--days 180] [--seeds 1 2 3 4]``
 (~35 s per seed on 2 cores); writes results/bench/literature_preset.json.
+
+Targets (exit 1 when one is missed): the figures this toolkit states for the preset (presets.py,
+CHANGELOG: 180 days, seeds 1-4, tracked 66.7 / 18.4 / 14.9 %, median lifetime 6.0 h pooled)
+reproduced to +-1 point and +-0.3 h by the default run; and every fraction within 2 sigma of
+Chesley's (313-particle sampling error).
 """
 
 from __future__ import annotations
@@ -22,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from _common import Targets, machine_load
 from ejecta.environment import run_population
 from ejecta.environment.analysis import summary
 
@@ -30,6 +36,9 @@ CHESLEY = {"reimpact": 0.65, "orbit": 0.20, "escape": 0.15}
 CHESLEY_N = 313
 CHESLEY_MEDIAN_H = 6.0
 CHESLEY_MEDIAN_D_CM = 0.74
+#: This toolkit's stated figures for the default run (180 days, seeds 1-4; presets.py).
+STATED = {"reimpact": 0.667, "orbit": 0.184, "escape": 0.149}
+STATED_MEDIAN_H = 6.0
 
 
 def main() -> None:
@@ -37,6 +46,7 @@ def main() -> None:
     ap.add_argument("--days", type=float, default=180.0)
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3, 4])
     args = ap.parse_args()
+    load_before = machine_load("before")
     rows, lifetimes = [], []
     t0 = time.perf_counter()
     for seed in args.seeds:
@@ -87,10 +97,26 @@ def main() -> None:
         f"(Chesley's longest: 6 days; ours {longest.max():.1f} d, the propagation horizon)"
     )
     report["fraction_older_than_6_days"] = older
+    default_run = args.days == 180.0 and sorted(args.seeds) == [1, 2, 3, 4]
+    tg = Targets("check_literature_preset")
+    for o in CHESLEY:
+        v = float(np.mean(report[f"fraction_{o}"]["ours"]))
+        z = abs(report[f"fraction_{o}"]["z"])
+        tg.check(f"tracked fraction {o}: |ours - Chesley| / sigma_313", z, "<=", 2.0)
+        if default_run:
+            tg.check(f"tracked fraction {o}: |ours - stated {100 * STATED[o]:.1f} %|",
+                     100 * abs(v - STATED[o]), "<=", 1.0, "points")  # fmt: skip
+    if default_run:
+        tg.check("median lifetime pooled: |ours - stated 6.0 h|",
+                 abs(float(np.median(pooled)) - STATED_MEDIAN_H), "<=", 0.3, "h")  # fmt: skip
+    report["load_before"], report["load_after"] = load_before, machine_load("after")
+    tg.report()
+    report["targets"] = tg.as_dict()
     out = REPO / "results" / "bench"
     out.mkdir(parents=True, exist_ok=True)
     (out / "literature_preset.json").write_text(json.dumps(report, indent=2))
     print("-> results/bench/literature_preset.json")
+    raise SystemExit(tg.exit_code())
 
 
 if __name__ == "__main__":

@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from ejecta.config import UnknownNameError
 from ejecta.constants import BodyConstants, G, get_body_constants
 from ejecta.core import polyhedron as _poly
 from ejecta.gravity.base import GRAVITY_MODELS, GravityModel, as_points
@@ -34,6 +35,10 @@ def _as_time(t: Any) -> np.ndarray:
     if not np.all(np.isfinite(tt)):
         raise ValueError("t contains NaN or infinite values")
     return tt
+
+
+#: Origins of the body-fixed frame that :meth:`Body.from_obj` offers.
+BODY_FRAMES = ("com", "file")
 
 
 class Body:
@@ -92,6 +97,7 @@ class Body:
         constants: BodyConstants | str | None = None,
         *,
         spin_accel: float = 0.0,
+        frame: str = "com",
     ) -> Body:
         """Body from a Wavefront OBJ shape model.
 
@@ -99,7 +105,14 @@ class Body:
         ----------
         path : str or Path
             OBJ file (triangles, outward CCW). Unused vertices are dropped; the mesh is checked
-            (closed, consistently oriented, outward) and recentred on its centre of mass.
+            (closed, consistently oriented, outward).
+        frame : {"com", "file"}
+            Origin of the body-fixed frame B. ``"com"`` (default): the constant-density centre
+            of mass, so the body spins about its centre of mass; a point given in the file's
+            coordinates is ``r_B = r_file - body.shape.com_offset`` (for the OSIRIS-REx v20
+            shape and its SPICE frame the offset is ~1.6 m). ``"file"``: the file's own origin
+            (the SPICE body-fixed frame), with ``com_offset`` zero; the centre of mass then
+            sits off the origin and the spin axis passes through the file's origin.
         units : {"km", "m"}
             Length unit of the file's vertices.
         density : float, optional
@@ -111,7 +124,9 @@ class Body:
         """
         c = _resolve_constants(constants)
         rho = c.density if density is None else density
-        shape = Shape.from_obj(path, units=units, density=rho)
+        if frame not in BODY_FRAMES:
+            raise ValueError(f"frame must be one of {BODY_FRAMES}, got {frame!r}")
+        shape = Shape.from_obj(path, units=units, density=rho, recenter=frame == "com")
         return cls(shape, c, spin_accel=spin_accel)
 
     @classmethod
@@ -239,7 +254,9 @@ class Body:
         import ejecta.gravity  # noqa: F401
 
         if name not in GRAVITY_MODELS:
-            raise KeyError(f"unknown gravity model {name!r}; known: {sorted(GRAVITY_MODELS)}")
+            raise UnknownNameError(
+                f"unknown gravity model {name!r}; known: {sorted(GRAVITY_MODELS)}"
+            )
         key = (name, tuple(sorted((k, repr(v)) for k, v in options.items())))
         if key not in self._models:
             self._models[key] = GRAVITY_MODELS[name](self, **options)

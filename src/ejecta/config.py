@@ -8,6 +8,7 @@ loader, so every scenario file fails the same way: an error that names the offen
 from __future__ import annotations
 
 import tomllib
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -20,10 +21,26 @@ class ConfigError(ValueError):
     """A scenario file or option is invalid; the message names the key and the problem."""
 
 
+class UnknownNameError(KeyError, ValueError):
+    """A name that is not in a registry (gravity model, allocator, preset, layout ...).
+
+    A KeyError for code that looks names up, and a ValueError (a user error) for the command
+    line; its message lists the known names.
+    """
+
+    def __str__(self) -> str:  # KeyError would quote the whole message
+        return str(self.args[0]) if self.args else ""
+
+
 class StrictModel(BaseModel):
     """Base of every scenario model: unknown keys are errors, values are validated on assignment."""
 
     model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False)
+
+
+def format_validation_error(err: ValidationError, source: str) -> str:
+    """pydantic's error as lines that name each offending key (dotted path) and the problem."""
+    return _format_validation_error(err, source)
 
 
 def _format_validation_error(err: ValidationError, source: str) -> str:
@@ -33,6 +50,7 @@ def _format_validation_error(err: ValidationError, source: str) -> str:
         msg = e["msg"]
         if e["type"] == "extra_forbidden":
             msg = "unknown key"
+        msg = msg.removeprefix("Value error, ")
         lines.append(f"  {key}: {msg} (got {e.get('input')!r})")
     return "\n".join(lines)
 
@@ -89,3 +107,37 @@ def load_toml(path: str | Path, model: type[M], section: str | None = None) -> M
             raise ConfigError(f"scenario file {path} has no [{section}] table")
         data = data[section]
     return validate_config(model, data, source=str(path))
+
+
+def apply_overrides(model: M, overrides: Mapping[str, Any], source: str = "override") -> M:
+    """A copy of ``model`` with dotted-key ``overrides`` applied, validated again in full.
+
+    ``{"tracking.filter": "ekf", "seed": 3}`` sets ``model.tracking.filter`` and ``model.seed``.
+    Unlike pydantic's ``model_copy(update=...)`` every value (and every cross-field rule) is
+    checked. A value of ``None`` sets the field to None; an option the user did not give should
+    not be passed at all. Fields the model did not set explicitly stay unset, so that layered
+    defaults (a preset under a partial scenario table) keep working.
+
+    Raises
+    ------
+    ConfigError
+        Naming the offending dotted key, or a key the model does not have.
+    """
+    data = model.model_dump(mode="python", exclude_unset=True)
+    for dotted, value in overrides.items():
+        parts = dotted.split(".")
+        node, current = data, model
+        for depth, part in enumerate(parts):
+            fields = getattr(type(current), "model_fields", None)
+            if fields is not None and part not in fields:
+                where = ".".join(parts[: depth + 1])
+                raise ConfigError(f"invalid {source}: {where}: unknown key")
+            if depth == len(parts) - 1:
+                node[part] = value
+                break
+            current = getattr(current, part, None)
+            if not isinstance(node.get(part), dict):
+                dump = getattr(current, "model_dump", None)
+                node[part] = {} if dump is None else dump(mode="python", exclude_unset=True)
+            node = node[part]
+    return validate_config(type(model), data, source=source)

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ejecta.config import UnknownNameError
 from ejecta.constants._body import AU, GM_SUN, SECONDS_PER_DAY, BodyConstants
 
 #: Julian date of J2000.0 (TDB).
@@ -96,7 +97,7 @@ def get_orbit(name: str) -> HeliocentricOrbit:
     """Heliocentric orbit of a body by name; KeyError lists the bodies that have one."""
     key = name.strip().lower()
     if key not in ORBITS:
-        raise KeyError(
+        raise UnknownNameError(
             f"no heliocentric orbit elements for body {name!r}; known: {sorted(ORBITS)}. "
             "Pass orbit=HeliocentricOrbit(...) explicitly."
         )

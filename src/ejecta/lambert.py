@@ -11,6 +11,7 @@ Functions
 solve(mu, r1, r2, tof, revs=0, prograde=True, low_path=True) -> (v1, v2)
 solve_batch(mu, r1, r2, tof, revs=0, prograde=True, low_path=True) -> (v1, v2, status)
 solve_all(mu, r1, r2, tof, max_revs=None, prograde=True) -> list[LambertSolution]
+    (``max_revs=None``: at most ``DEFAULT_MAX_REVS`` revolutions, with a warning if more exist)
 arc_min_radius(mu, r1, v1, tof, r2=None) -> ArcMinimum (minimum radius, its time, periapsis flag)
 max_revolutions(mu, r1, r2, tof, prograde=True) -> int
 
@@ -48,6 +49,7 @@ with ``check=False``); 4 not converged (not expected). Rows with status != 0 hol
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, NamedTuple
@@ -70,6 +72,7 @@ _solve_into = _k.solve_into
 
 __all__ = [
     "LAMBERT_SOLVERS",
+    "DEFAULT_MAX_REVS",
     "STATUS_BAD_INPUT",
     "STATUS_COLLINEAR",
     "STATUS_NAMES",
@@ -79,6 +82,7 @@ __all__ = [
     "ArcMinimum",
     "CollinearError",
     "LambertError",
+    "LambertRevolutionCapWarning",
     "LambertSolution",
     "NoSolutionError",
     "arc_min_radius",
@@ -156,6 +160,16 @@ class ArcMinimum(NamedTuple):
 
 # ---------------------------------------------------------------------------------------------
 # input checks (only the slow path formats messages)
+
+
+#: Revolution counts :func:`solve_all` enumerates when ``max_revs`` is None. A long time of flight
+#: admits ~tof / period revolutions (1e12 s about Bennu: ~3e7, two solutions each), far more than
+#: any study needs; pass ``max_revs`` explicitly to go further.
+DEFAULT_MAX_REVS = 100
+
+
+class LambertRevolutionCapWarning(UserWarning):
+    """More revolution counts exist than :func:`solve_all` enumerated (``DEFAULT_MAX_REVS``)."""
 
 
 def _check_mu(mu: float) -> float:
@@ -424,7 +438,11 @@ def solve_all(
     max_revs: int | None = None,
     prograde: bool = True,
 ) -> list[LambertSolution]:
-    """Every solution up to ``max_revs`` revolutions (all that exist if None), with arc minima.
+    """Every solution up to ``max_revs`` revolutions, with arc minima.
+
+    ``max_revs=None`` lists every revolution count that exists up to ``DEFAULT_MAX_REVS`` and
+    issues a :class:`LambertRevolutionCapWarning` when more exist (enumerating them all can take
+    gigabytes for a very long time of flight).
 
     Returns
     -------
@@ -435,6 +453,14 @@ def solve_all(
     n_max = max_revolutions(mu, r1, r2, tof, prograde)
     if max_revs is not None:
         n_max = min(n_max, _check_revs(max_revs))
+    elif n_max > DEFAULT_MAX_REVS:
+        warnings.warn(
+            f"{n_max} revolution counts exist for this time of flight; listing "
+            f"0..{DEFAULT_MAX_REVS} (pass max_revs to list more)",
+            LambertRevolutionCapWarning,
+            stacklevel=2,
+        )
+        n_max = DEFAULT_MAX_REVS
     mu = float(mu)
     r1 = _vec3(r1, "r1")
     r2 = _vec3(r2, "r2")

@@ -1,7 +1,10 @@
 """Results store: Parquet tables plus a JSON manifest (seed, resolved config, package version).
 
 Writes go to a temporary name first and are renamed into place, so an interrupted run never
-leaves a half-written table and never destroys an earlier complete one.
+leaves a half-written table and never destroys an earlier complete one. A whole result folder is
+written the same way by :func:`staged_output`: into a hidden sibling folder, moved into place
+when the command completes, removed when it fails, after :func:`check_out_dir` has refused an
+output that is a file or that holds another command's results.
 """
 
 from __future__ import annotations
@@ -9,8 +12,11 @@ from __future__ import annotations
 import json
 import os
 import platform
+import shutil
 import sys
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -112,3 +118,73 @@ def write_manifest(
 def read_manifest(out_dir: str | Path) -> dict[str, Any]:
     """Read ``manifest.json`` from a result folder."""
     return json.loads((Path(out_dir) / MANIFEST_NAME).read_text())
+
+
+def check_out_dir(out: str | Path, command: str, option: str = "--out") -> Path:
+    """Check an output folder before any work starts; create nothing.
+
+    Parameters
+    ----------
+    out : str or Path
+        The folder a command will write.
+    command : str
+        The command that will write it (as in its manifest, e.g. ``"nav run"``).
+    option : str
+        The option's name, for the message.
+
+    Raises
+    ------
+    NotADirectoryError
+        If ``out`` (or one of its parents) is an existing file.
+    FileExistsError
+        If ``out`` holds the manifest of another command, or an unreadable manifest (its results
+        would be overwritten without a word).
+    """
+    out = Path(out)
+    for p in (out, *out.parents):
+        if p.exists() and not p.is_dir():
+            raise NotADirectoryError(f"{option} {out}: {p} is a file, not a folder")
+    man = out / MANIFEST_NAME
+    if man.is_file():
+        try:
+            other = json.loads(man.read_text()).get("command")
+        except (OSError, ValueError, AttributeError):
+            raise FileExistsError(
+                f"{option} {out}: {man} is not a readable manifest; choose another folder"
+            ) from None
+        if other != command:
+            raise FileExistsError(
+                f"{option} {out} holds the results of '{other}'; writing '{command}' there would "
+                "overwrite them: choose another folder"
+            )
+    return out
+
+
+@contextmanager
+def staged_output(out: str | Path, command: str, option: str = "--out") -> Iterator[Path]:
+    """Write a result folder in full or not at all.
+
+    Yields a hidden sibling folder to write into. When the block completes, each entry is moved
+    into ``out`` (created then; the manifest last, so a folder with a manifest is complete);
+    entries of ``out`` that the command did not write are kept. When the block raises (or is
+    interrupted), the staging folder is removed and ``out`` is left exactly as it was.
+    """
+    out = check_out_dir(out, command, option)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.parent / f".{out.name}.partial-{os.getpid()}"
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    tmp.mkdir()
+    try:
+        yield tmp
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    out.mkdir(parents=True, exist_ok=True)
+    entries = sorted(tmp.iterdir(), key=lambda p: p.name == MANIFEST_NAME)
+    for src in entries:
+        dst = out / src.name
+        if dst.is_dir() and not dst.is_symlink():
+            shutil.rmtree(dst)
+        os.replace(src, dst)
+    tmp.rmdir()

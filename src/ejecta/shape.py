@@ -16,6 +16,7 @@ signed volume ``det[v0 v1 v2] / 6``; their sums give the volume, first and secon
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Sequence
 from functools import cached_property
 from pathlib import Path
@@ -24,6 +25,34 @@ import numpy as np
 
 #: OBJ length units accepted by :func:`read_obj` and their size in metres.
 UNITS: dict[str, float] = {"m": 1.0, "km": 1000.0}
+
+
+#: File name of the OSIRIS-REx SPC v20 Bennu shape model (12,288 facets, vertices in km).
+V20_OBJ = "g_12580mm_spc_obj_0000n00000_v020_noComments.obj"
+
+#: Where :func:`shared_shape_file` looks when ``$EJECTA_SHARED_DATA`` is unset: the project's
+#: ``shared/data/bennu`` folder beside the working directory (``../shared/data/bennu``).
+SHARED_DATA_DEFAULT = Path("..") / "shared" / "data" / "bennu"
+
+
+def shared_shape_file(name: str) -> Path:
+    """Path of a shape file in the shared data folder.
+
+    The folder is ``$EJECTA_SHARED_DATA`` when set, else :data:`SHARED_DATA_DEFAULT` (relative
+    to the working directory). The package never ships these files.
+
+    Raises
+    ------
+    FileNotFoundError
+        Naming the path looked at and the variable that sets it.
+    """
+    root = Path(os.environ.get("EJECTA_SHARED_DATA", SHARED_DATA_DEFAULT))
+    path = root / name
+    if not path.is_file():
+        raise FileNotFoundError(
+            f"shape file {path} not found; set EJECTA_SHARED_DATA to the folder that holds {name}"
+        )
+    return path
 
 
 class MeshError(ValueError):

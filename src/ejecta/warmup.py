@@ -63,7 +63,15 @@ def _warm_mission(_: str | None) -> None:
     run_attempt(load_scenario(), 0)
 
 
+def _warm_terminal(_: str | None) -> None:
+    from ejecta.mission.terminal import warm
+
+    # the 6-DOF terminal approach and docking kernels (only attempts that get close reach them)
+    warm()
+
+
 _TASKS: dict[str, Callable[[str | None], None]] = {
+    "terminal": _warm_terminal,
     "field": _warm_field,
     "propagation": _warm_propagation,
     "navigation": _warm_navigation,
@@ -83,6 +91,7 @@ def warm_tasks(shapes: Sequence[str | Path] = ()) -> list[tuple[str, str | None]
     tasks += [("field", str(Path(s))) for s in shapes]
     tasks += [("propagation", m) for m in WARM_GRAVITY_MODELS]
     tasks += [("navigation", m) for m in WARM_NAV_MODELS]
+    tasks.append(("terminal", None))
     tasks.append(("mission", None))
     return tasks
 

@@ -15,7 +15,7 @@ def test_body_info_default_and_obj(v20_obj_path):
     d = json.loads(res.output)
     assert d["facets"] == 2048 and abs(d["volume_km3"] - 0.0615) < 1e-9
     res = runner.invoke(
-        app, ["body", "info", "--obj", str(v20_obj_path), "--units", "km", "--json"]
+        app, ["body", "info", "--shape", str(v20_obj_path), "--units", "km", "--json"]
     )
     assert res.exit_code == 0, res.output
     d = json.loads(res.output)
@@ -31,5 +31,5 @@ def test_body_gravity_and_errors(tmp_path):
     assert d["accel_m_s2"][0] < 0 and not d["inside"]
     bad = tmp_path / "open.obj"
     bad.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\nf 1 4 2\n")
-    res = runner.invoke(app, ["body", "info", "--obj", str(bad), "--units", "m"])
+    res = runner.invoke(app, ["body", "info", "--shape", str(bad), "--units", "m"])
     assert res.exit_code != 0 and "open" in res.output

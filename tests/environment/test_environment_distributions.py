@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy import special
 
 from ejecta.config import ConfigError, validate_config
 from ejecta.environment.config import LaunchModel
@@ -16,6 +17,7 @@ from ejecta.environment.distributions import (
     Uniform,
     sample,
 )
+from ejecta.environment.presets import PRESETS
 
 N = 200_000
 
@@ -68,10 +70,76 @@ def test_power_law_slope_recovered():
     assert 0.5 * (lo + hi) == pytest.approx(2.5, abs=0.03)
 
 
-def test_literature_size_median():
-    # Chesley et al. 2020: diameters 0.22-6.1 cm, median 0.74 cm
-    x = sample(PowerLaw(low=0.0022, high=0.061, index=1.342), np.random.default_rng(3), N)
-    assert np.median(x) == pytest.approx(0.0074, rel=0.01)
+def _cdf(dist, x):
+    """The distribution's CDF written out here from its definition (not the package's code)."""
+    x = np.asarray(x, float)
+    if isinstance(dist, Uniform):
+        return np.clip((x - dist.low) / (dist.high - dist.low), 0.0, 1.0)
+    if isinstance(dist, PowerLaw):
+        a, b, k = dist.low, dist.high, 1.0 - dist.index
+        if abs(k) < 1e-12:
+            return np.log(x / a) / math.log(b / a)
+        return (x**k - a**k) / (b**k - a**k)
+    if isinstance(dist, LogNormal):
+        phi = lambda z: 0.5 * (1.0 + special.erf(z / math.sqrt(2.0)))  # noqa: E731
+        z = lambda v: (np.log(v) - math.log(dist.median)) / dist.sigma  # noqa: E731
+        lo, hi = phi(z(dist.low)), phi(z(dist.high))
+        return (phi(z(x)) - lo) / (hi - lo)
+    if isinstance(dist, Bands):
+        w = np.asarray(dist.weights, float) if dist.weights is not None else None
+        if w is None:
+            w = np.array([math.sin(math.radians(h)) - math.sin(math.radians(lo))
+                          for lo, h in dist.edges])  # fmt: skip
+        w = w / w.sum()
+        out = np.zeros_like(x)
+        for wi, (lo, hi) in zip(w, dist.edges, strict=True):
+            s0, s1 = math.sin(math.radians(lo)), math.sin(math.radians(hi))
+            out += wi * np.clip((np.sin(np.radians(np.clip(x, -90, 90))) - s0) / (s1 - s0), 0, 1)
+        return out
+    raise AssertionError(f"no reference CDF for {dist.kind}")
+
+
+def _preset_laws():
+    """Every random law the shipped presets draw from (``Fixed`` laws checked separately)."""
+    out = []
+    for name, model in PRESETS.items():
+        for field in ("burst_size", "latitude_deg", "local_solar_time_h", "speed_m_s",
+                      "diameter_m"):  # fmt: skip
+            d = getattr(model, field)
+            if d is not None and not isinstance(d, Fixed):
+                out.append(pytest.param(d, id=f"{name}-{field}"))
+    return out
+
+
+@pytest.mark.parametrize("dist", _preset_laws())
+def test_preset_laws_follow_their_definition(dist):
+    """Kolmogorov-Smirnov distance of 200,000 draws from the law's CDF below the 0.1 % critical
+    value 1.95 / sqrt(N) = 0.0044 (one fixed seed), and every draw inside the support."""
+    x = np.sort(sample(dist, np.random.default_rng(7), N))
+    lo, hi = dist.bounds()
+    assert x[0] >= lo - 1e-12 and x[-1] <= hi + 1e-12
+    f = _cdf(dist, x)
+    ecdf_hi = np.arange(1, N + 1) / N
+    ks = max(np.max(ecdf_hi - f), np.max(f - (ecdf_hi - 1.0 / N)))
+    assert ks < 1.95 / math.sqrt(N), ks
+
+
+def test_preset_laws_have_their_documented_figures():
+    """The figures presets.py states for its laws: paper speeds mean 9.5 cm/s, median 7.8 cm/s,
+    single-particle events; literature launched diameters median 2 mm (D^-2 on 1-61 mm), > 80 %
+    of events from mid-latitudes (Pelgrift et al. 2020), 12:44-19:00 local solar time."""
+    rng = np.random.default_rng(8)
+    paper, lit = PRESETS["paper"], PRESETS["literature"]
+    v = sample(paper.speed_m_s, rng, N)
+    assert v.mean() == pytest.approx(0.095, rel=0.01)
+    assert np.median(v) == pytest.approx(0.078, abs=0.0006)
+    assert isinstance(paper.burst_size, Fixed) and paper.burst_size.value == 1.0
+    d = sample(lit.diameter_m, rng, N)
+    assert np.median(d) == pytest.approx(2 * 0.001 * 0.061 / 0.062, rel=0.01)  # 2ab/(a+b)
+    lat = np.abs(sample(lit.latitude_deg, rng, N))
+    assert np.mean((lat >= 30.0) & (lat <= 75.0)) > 0.80
+    t = sample(lit.local_solar_time_h, rng, N)
+    assert t.min() >= 12.0 + 44.0 / 60.0 and t.max() <= 19.0
 
 
 def test_area_weighted_band_is_uniform_in_sin_latitude():

@@ -6,9 +6,9 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
+from ejecta.app.environment import load_scenario, run_and_write
 from ejecta.cli import app
 from ejecta.config import ConfigError
-from ejecta.environment import load_scenario, run_and_write
 from ejecta.results import read_manifest
 
 REPO = Path(__file__).resolve().parents[2]

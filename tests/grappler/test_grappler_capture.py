@@ -9,7 +9,15 @@ from typer.testing import CliRunner
 from ejecta.cli import app
 from ejecta.grappler import PULL_DIRECTIONS, run_capture
 
-REQUIRED = ("captured", "peak_contact_force_n", "holding_force_n", "time_to_capture_s")
+REQUIRED = (
+    "captured",
+    "crushed",
+    "peak_contact_force_n",
+    "peak_contact_pressure_pa",
+    "holding_force_n",
+    "time_to_capture_s",
+    "design",
+)
 
 
 @pytest.fixture(scope="module")
@@ -25,7 +33,9 @@ def out_of_reach():
 def test_centred_slow_rock_is_captured(centred):
     r = centred
     assert r["captured"], r["reason"]
-    assert r["caged"] and r["damped"]
+    assert r["caged"] and r["damped"] and not r["crushed"]
+    assert r["design"] == "l"
+    assert 0.0 < r["peak_contact_pressure_pa"] < r["rock_strength_pa"]
     assert r["time_to_capture_s"] is not None and r["time_to_capture_s"] > 0
     # Low-force envelopment: contact forces stay within what the drives can produce.
     assert 0 < r["peak_contact_force_n"] < 50.0
@@ -82,6 +92,9 @@ def test_cli_run_json_prints_the_acceptance_keys():
     for k in REQUIRED:
         assert k in data
     assert isinstance(data["captured"], bool) and data["captured"] is False
+    # No scenario: the design the mission sends for a 5 cm rock.
+    assert data["design"] == "l"
+    assert data["crushed"] is False and data["peak_contact_pressure_pa"] == 0.0
 
 
 def test_cli_rejects_bad_input_naming_the_option():

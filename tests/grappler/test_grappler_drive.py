@@ -80,3 +80,27 @@ def test_seeded_random_loads_below_stall_never_move_a_held_arm():
     assert np.all(ctl.mode == HOLD)
     assert np.max(np.abs(ctl.q - q0)) < 2e-4
     assert mujoco.mj_name2id(gm.model, mujoco.mjtObj.mjOBJ_BODY, "rock") >= 0
+
+
+def test_compiled_drive_step_equals_the_numpy_reference():
+    from ejecta.grappler.drive import step_drives, step_drives_numpy
+
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        n = 36
+        args = [
+            rng.uniform(-1, 1, n),  # setpoint
+            rng.uniform(-1, 1, n),  # q
+            rng.uniform(-2, 2, n),  # qdot
+            rng.uniform(-0.1, 0.1, n),  # tau
+            rng.integers(0, 4, n),  # mode
+            rng.uniform(-1.5, 1.5, n),  # target
+            rng.uniform(0, 2, n),  # vel
+            rng.integers(0, 4, n),  # stall_count
+        ]
+        b = [a.copy() for a in args]
+        stall = rng.uniform(0.01, 0.05, n) if rng.random() < 0.5 else 0.03
+        step_drives(*args, 1.5, 20.0, stall, 0.06, 0.004)
+        step_drives_numpy(*b, 1.5, 20.0, stall, 0.06, 0.004)
+        for x, y in zip(args, b, strict=True):
+            np.testing.assert_array_equal(x, y)

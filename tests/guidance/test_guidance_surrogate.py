@@ -96,9 +96,35 @@ def test_default_surrogate_accuracy_in_domain():
     assert v1.shape == (3000, 3) and v2.shape == (3000, 3) and rmin.shape == (3000,)
     comp = np.concatenate([v1 - te["v1"], v2 - te["v2"]], axis=1)
     rms = np.sqrt(np.mean(comp**2))
-    assert rms < 0.0005  # the issue's target, 0.05 cm/s (the shipped model reaches ~0.0075)
+    assert rms < 0.0005  # the issue's target, 0.05 cm/s (this 3000-problem draw: 0.0115 cm/s)
     assert np.sqrt(np.mean((rmin - te["r_min"]) ** 2)) < 5.0  # metres
     assert model.n_weights <= 1911  # no more weights than the paper's seven networks
     assert np.all(model.in_domain(te["r1"], te["r2"], te["tof"]))
     with pytest.raises(ValueError, match="tof"):
         model.predict(te["r1"][:2], te["r2"][:2], np.array([1.0, -1.0]))
+
+
+def _rms_cm_s(model, data):
+    v1, v2, _ = model.predict(data["r1"], data["r2"], data["tof"])
+    comp = np.concatenate([v1 - data["v1"], v2 - data["v2"]], axis=1)
+    return 100.0 * float(np.sqrt(np.mean(comp**2)))
+
+
+def test_default_surrogate_headline_rms():
+    """CHANGELOG #6 / ``load_default_surrogate``: 0.0064 cm/s rms per velocity component.
+
+    That figure is the rms on the model's own 10,000-problem test set (training seed 2024,
+    stream 2 of ``ejecta.guidance.study``): recomputed here from fresh Lambert labels it must
+    come out at 0.0064 cm/s (+-2 %). The error is heavy-tailed (rms set by a few short-arc,
+    short-flight problems), so other draws scatter: 20 fresh 10,000-problem sets gave
+    0.0061-0.0106 cm/s, 200,000 fresh problems pooled 0.0074 cm/s. A fresh 100,000-problem
+    set (seed 31, an unused stream; measured 0.0084 cm/s) must stay below 0.0085 cm/s.
+    """
+    model = load_default_surrogate()
+    stated = _rms_cm_s(model, generate_dataset(10_000, 2024, stream=2))
+    assert stated == pytest.approx(0.0064, rel=0.02)
+    assert stated == pytest.approx(
+        100.0 * model.meta["test_metrics"]["rms_velocity_component_m_s"], rel=1e-6
+    )
+    fresh = _rms_cm_s(model, generate_dataset(100_000, 31, stream=7))
+    assert fresh < 0.0085, fresh

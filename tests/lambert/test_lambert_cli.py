@@ -14,7 +14,7 @@ runner = CliRunner()
 def test_json_matches_api_and_lists_multirev():
     res = runner.invoke(app, ["lambert", "800,0,0", "0,600,100", "150000", "--json"])
     assert res.exit_code == 0, res.output
-    data = json.loads(res.output)
+    data = json.loads(res.stdout)  # warnings (an arc inside the body) go to stderr
     assert data["mu"] == 4.892  # Bennu's cited GM by default
     sols = data["solutions"]
     assert len(sols) >= 3 and sols[1]["revs"] == 1

@@ -123,11 +123,46 @@ def test_bad_scenario_fails_before_work(tmp_path):
     assert res.exit_code == 2 and "not found" in res.output
 
 
-def test_default_scenario_file_runs_small(tmp_path):
-    scen = load_scenario(
-        REPO / "scenarios" / "mission_default.toml",
-        **{"campaign.events": 2, "campaign.batch_size": 1},
-    )
-    res = run_campaign(scen, tmp_path, workers=1)
-    assert res.n_attempts == 2
-    assert len(pd.read_parquet(tmp_path / "attempts.parquet")) == 2
+def test_default_campaign_returns_its_stated_samples(tmp_path):
+    """`make run`'s campaign (README: 6 of 36 returned, 16.7 %, Wilson 95 % [7.9, 31.9] %).
+
+    Seeded, so the count is exact; it may only improve. The failure budget keeps its order."""
+    from ejecta.mission.analysis import failure_budget
+
+    scen = load_scenario(REPO / "scenarios" / "mission_default.toml")
+    assert scen.campaign.events == 36
+    res = run_campaign(scen, tmp_path, workers=1, progress=False)
+    assert res.n_attempts == 36
+    assert res.n_success >= 6
+    budget = failure_budget(load_attempts(tmp_path))
+    counts = budget.set_index("stage")["attempts"]
+    assert list(counts) == sorted(counts, reverse=True)  # a waterfall: never grows
+    assert counts["launched"] == 36 and counts["docked"] == res.n_success
+
+
+def test_interrupt_marks_the_manifest_and_prints_the_resume_command(tmp_path, monkeypatch):
+    """Issue 18: an interrupt leaves status 'interrupted' (not 'running') and says how to go on."""
+    out = tmp_path / "camp"
+
+    def interrupt(b, client):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_campaign(_scen(), out, workers=1, progress=False, on_batch=interrupt)
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["status"] == "interrupted"
+    assert man["n_attempts_written"] == 2  # the batch written before the interrupt stays
+    res = run_campaign(None, out, workers=1, resume=True, progress=False)
+    assert res.n_attempts == N_EVENTS
+    assert json.loads((out / "manifest.json").read_text())["status"] == "complete"
+
+    import ejecta.mission.campaign as campaign
+
+    def stop(*a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(campaign, "run_campaign", stop)
+    res = CliRunner().invoke(app, ["mission", "run", "--events", "2", "--out", str(out)])
+    assert res.exit_code == 130
+    assert f"ejecta mission run --resume {out}" in res.output
+    assert f"{N_EVENTS} attempts written" in res.output

@@ -92,10 +92,10 @@ def test_default_filter_is_consistent_on_the_paper_monte_carlo():
 
 @pytest.mark.slow
 def test_observability_study_runs(tmp_path):
-    from ejecta.nav.study import observability_study
+    from ejecta.app.nav import run_study
 
-    df = observability_study(runs=3, out=tmp_path)
-    assert len(df) >= 10 and (tmp_path / "study.parquet").is_file()
+    df = run_study(tmp_path / "study", runs=3)
+    assert len(df) >= 10 and (tmp_path / "study" / "study.parquet").is_file()
     base = df[df.group == "baseline"].iloc[0]
     noisy = df[df.label == "eps 1 mrad"].iloc[0]
     assert noisy.final_pos_err_p_m > base.final_pos_err_p_m

@@ -92,7 +92,6 @@ def test_scenario_and_cli_end_to_end_small(tmp_path):
         [
             "table",
             "design",
-            "--scenario",
             str(scen_path),
             "--size",
             "1.2",
@@ -123,3 +122,19 @@ def test_scenario_and_cli_end_to_end_small(tmp_path):
     assert res.exit_code == 0, res.output
     assert json.loads(res.output)["hop"]["rel_err_max"] < 0.05
     assert (tmp_path / "sim" / "puck_hop.parquet").is_file()
+
+
+def test_hop_ends_at_landing_and_never_enters_the_body(design):
+    """Issue 18: the hop used to fly through the body (0.094 m from the centre of a 0.245 m
+    body) and its error turned NaN after 1.6 of 4.7 s. It now ends when it lands."""
+    hop = run_case(design, "hop", n_out=100)
+    assert hop.metrics["min_radius_over_body"] >= 1.0 - 1e-6
+    assert np.all(np.isfinite(hop.history.err_m))
+    r_puck = np.hypot(hop.history.x_puck_m, hop.history.y_puck_m)
+    r_body0 = design.params["body_radius_m"] / design.params["scale"]
+    assert r_puck.min() > 0.99 * r_body0  # the puck follows it to within its similarity error
+    r_end = np.hypot(hop.history.x_ref_m.iloc[-1], hop.history.y_ref_m.iloc[-1])
+    r_body = design.params["body_radius_m"] / design.params["scale"]
+    assert r_end == pytest.approx(r_body, rel=1e-6)
+    with pytest.raises(ValueError, match="duration_factor"):
+        run_case(design, "hop", duration_factor=1.5)

@@ -102,7 +102,7 @@ def test_stl_is_watertight(tmp_path):
 def test_save_load_roundtrip(tmp_path):
     d = design_table("bennu", size_m=1.0, resolution_m=0.05)
     paths = d.save(tmp_path)
-    for k in ("npy", "csv", "stl", "json", "png"):
+    for k in ("npy", "csv", "stl", "json"):
         assert paths[k].is_file()
     back = TableDesign.load(tmp_path)
     np.testing.assert_allclose(back.h, d.h)

@@ -125,7 +125,6 @@ def test_simulate_cli_writes_results(tmp_path):
         [
             "thrusters",
             "simulate",
-            "--scenario",
             str(REPO / "scenarios/thrusters_failure.toml"),
             "--duration",
             "4",

@@ -51,13 +51,19 @@ def test_slp_improves_a_feasible_layout():
     res = design_layout(
         10, seed=1, restarts=1, candidates=1, pop_size=40, max_gen=80, extra_gen=1, slp_iter=0
     )
-    if not res.feasible:
-        pytest.skip("the short GA found no feasible 10-thruster layout at this seed")
-    # Same seed, same GA individual, then polished: SLP only accepts improving steps.
+    # The search is seeded (no wall-clock cap), so this is deterministic: at seed 1 the short GA
+    # finds a feasible layout (radius 0.058). If a change makes it infeasible, that is a
+    # regression of the GA, reported here rather than skipped.
+    assert res.feasible and res.radius > 0.0
+    # Same seed, same GA individual, then polished: SLP only accepts improving steps, and 20 of
+    # them raise the radius (measured: 0.058 -> 0.386), recomputed independently by check().
     res2 = design_layout(
         10, seed=1, restarts=1, candidates=1, pop_size=40, max_gen=80, extra_gen=1, slp_iter=20
     )
-    assert res2.radius >= res.radius
+    assert res2.radius > 2.0 * res.radius
+    assert check(res2.layout, lp_details=False)["worst_failure_radius"] == pytest.approx(
+        res2.radius, abs=1e-10
+    )
 
 
 def test_bad_arguments():

@@ -61,10 +61,24 @@ def test_fault_tolerant_layout_recovers_from_failure():
     assert m["final_pos_err_m"] < 0.01 and m["final_att_err_deg"] < 1.0
 
 
-def test_pure_couple_loses_control_after_failure():
+def test_pure_couple_loses_tracking_after_failure():
+    """The loss is observed in the time history, not read off the allocator's LP flag: the same
+    layout, allocator and manoeuvre track within the no-failure tolerances (1 cm, 1 deg) without a
+    failure, and drift far outside them once thruster 0 fails (measured: 2.5 cm, 8.6 deg)."""
+    lay = load_layout("pure_couple_12")
+    nominal = simulate(lay, _cfg(), "pinv_null").metrics
+    assert nominal["pos_err_max_m"] < 0.01 and nominal["att_err_max_deg"] < 1.0
     cfg = _cfg(failure={"thruster": 0, "time_s": 2.0, "detection_delay_s": 0.5})
-    res = simulate(load_layout("pure_couple_12"), cfg, "pinv_null")
-    assert res.metrics["controllable_after_failure"] is False
+    res = simulate(lay, cfg, "pinv_null")
+    m = res.metrics
+    h = res.history
+    after = h["t_s"].to_numpy() > cfg.failure.time_s + cfg.failure.detection_delay_s
+    # Observed: the attitude error grows to several times the tracking tolerance after the
+    # failure and is still there at the end (no recovery).
+    assert h["att_err_deg"].to_numpy()[after].max() > 5.0
+    assert m["final_att_err_deg"] > 5.0 and m["final_pos_err_m"] > 0.015
+    assert m["transient_att_err_excess_deg"] > 5.0
+    assert m["controllable_after_failure"] is False
 
 
 def test_reaction_wheels_run_and_are_deterministic():

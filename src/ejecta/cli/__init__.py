@@ -8,12 +8,18 @@ from __future__ import annotations
 import typer
 
 from ejecta import __version__
+from ejecta.cli._common import RoomGroup
 
 app = typer.Typer(
     name="ejecta",
     help="Design and simulate missions that capture particles ejected by active asteroids.",
     no_args_is_help=True,
     add_completion=False,
+    # Plain help text: rich markup would swallow every unit written in square brackets ("[m]").
+    # Sub-apps inherit this setting from the root.
+    rich_markup_mode=None,
+    # One error style: user errors from any room print "error: ..." and exit 2.
+    cls=RoomGroup,
 )
 
 

@@ -6,6 +6,7 @@ import json
 
 import typer
 
+from ejecta.cli._common import deprecated_option, json_option, take_deprecated
 from ejecta.constants import BODIES, get_body_constants
 
 app = typer.Typer(help="Bodies and their cited constants.", no_args_is_help=True)
@@ -14,7 +15,7 @@ app = typer.Typer(help="Bodies and their cited constants.", no_args_is_help=True
 @app.command("constants")
 def constants_cmd(
     name: str = typer.Argument("bennu", help=f"Body name: {', '.join(sorted(BODIES))}."),
-    as_json: bool = typer.Option(False, "--json", help="Print JSON instead of a table."),
+    as_json: bool = json_option(),
 ) -> None:
     """Print a body's constants with their sources."""
     try:
@@ -42,36 +43,47 @@ def constants_cmd(
         typer.echo(f"source {k:13s} {v}")
 
 
-def _load_body(name: str, obj: str | None, units: str, density: float | None):  # noqa: ANN202
+def _load_body(  # noqa: ANN202
+    name: str, obj: str | None, units: str, density: float | None, frame: str = "com"
+):
     from ejecta.body import Body
     from ejecta.shape import MeshError
 
     try:
         if obj is None:
             return Body.default(name)
-        return Body.from_obj(obj, units=units, density=density, constants=name)
+        return Body.from_obj(obj, units=units, density=density, constants=name, frame=frame)
     except (KeyError, ValueError, FileNotFoundError, MeshError) as err:
         raise typer.BadParameter(str(err)) from None
 
 
-_OBJ = typer.Option(None, "--obj", help="Wavefront OBJ shape file (default: built-in shape).")
+_OBJ = typer.Option(None, "--shape", help="Wavefront OBJ shape file (default: built-in shape).")
+_OBJ_OLD = deprecated_option("--obj", "--shape")
 _UNITS = typer.Option("km", "--units", help="Length unit of the OBJ vertices: km or m.")
 _DENSITY = typer.Option(None, "--density", help="Bulk density [kg/m^3] (default: cited).")
+_FRAME = typer.Option(
+    "com",
+    "--frame",
+    help="Body-frame origin for an OBJ: com (centre of mass, default) or file (the file's own).",
+)
 
 
 @app.command("info")
 def info_cmd(
     name: str = typer.Argument("bennu", help=f"Body name: {', '.join(sorted(BODIES))}."),
     obj: str | None = _OBJ,
+    obj_old: str | None = _OBJ_OLD,
     units: str = _UNITS,
     density: float | None = _DENSITY,
+    frame: str = _FRAME,
     r_ref: float = typer.Option(245.0, "--r-ref", help="Harmonic reference radius [m]."),
-    as_json: bool = typer.Option(False, "--json", help="Print JSON instead of a table."),
+    as_json: bool = json_option(),
 ) -> None:
     """Shape and mass properties of a body (built-in shape or an OBJ file)."""
     from ejecta.gravity import HarmonicsGravity
 
-    body = _load_body(name, obj, units, density)
+    obj = take_deprecated(obj_old, "--obj", "--shape", obj)
+    body = _load_body(name, obj, units, density, frame)
     s = body.shape
     h = HarmonicsGravity(s, degree=2, r_ref=r_ref)
     rows = {
@@ -81,7 +93,13 @@ def info_cmd(
         "volume_km3": s.volume / 1e9,
         "radius_vol_eq_m": s.radius_vol_eq,
         "extents_m": [round(float(x), 3) for x in s.extents],
+        "frame_origin": (
+            "file origin (centre of mass off the origin)"
+            if obj is not None and frame == "file"
+            else "centre of mass (r_B = r_file - com_offset_m)"
+        ),
         "com_offset_m": [round(float(x), 4) for x in s.com_offset],
+        "centre_of_mass_in_B_m": [round(float(x), 4) for x in s.center_of_mass],
         "max_radius_m": s.max_radius,
         "min_radius_m": s.min_radius,
         "density_kg_m3": body.density,
@@ -108,6 +126,7 @@ def gravity_cmd(
     z: float = typer.Argument(..., help="Body-fixed z [m]."),
     name: str = typer.Option("bennu", "--body", help="Body name."),
     obj: str | None = _OBJ,
+    obj_old: str | None = _OBJ_OLD,
     units: str = _UNITS,
     density: float | None = _DENSITY,
     model: str = typer.Option(
@@ -115,6 +134,7 @@ def gravity_cmd(
     ),
 ) -> None:
     """Acceleration (m/s^2) and potential (m^2/s^2) at one body-fixed point."""
+    obj = take_deprecated(obj_old, "--obj", "--shape", obj)
     body = _load_body(name, obj, units, density)
     try:
         g = body.gravity_model(model)
@@ -134,6 +154,7 @@ def gravity_cmd(
 def precompute_cmd(
     name: str = typer.Argument("bennu", help="Body name."),
     obj: str | None = _OBJ,
+    obj_old: str | None = _OBJ_OLD,
     units: str = _UNITS,
     density: float | None = _DENSITY,
     spacing: float | None = typer.Option(None, "--spacing", help="Grid spacing [m]."),
@@ -143,6 +164,7 @@ def precompute_cmd(
 
     from ejecta.gravity import FastGravity
 
+    obj = take_deprecated(obj_old, "--obj", "--shape", obj)
     body = _load_body(name, obj, units, density)
     with Progress() as prog:
         task = prog.add_task("polyhedron nodes", total=None)

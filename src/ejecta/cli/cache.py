@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import typer
 
+from ejecta.cli._common import deprecated_option, take_deprecated
+
 app = typer.Typer(help="On-disk caches: compiled kernels and fast gravity fields.")
 
 
@@ -12,9 +14,11 @@ def warm_cmd(
     shape: list[str] = typer.Option(
         [], "--shape", help="OBJ shape (km) whose fast field to build too; repeatable."
     ),
-    jobs: int = typer.Option(2, "--jobs", min=1, help="Worker processes."),
+    workers: int = typer.Option(2, "--workers", "-w", min=1, help="Worker processes."),
+    jobs: int | None = deprecated_option("--jobs", "--workers"),
 ) -> None:
     """Compile the numba kernels and build the fast fields once, before a parallel run."""
+    jobs = take_deprecated(jobs, "--jobs", "--workers", workers)
     from ejecta.kernel_binding import cache_root
     from ejecta.warmup import warm_caches
 

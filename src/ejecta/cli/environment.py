@@ -2,10 +2,20 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import typer
+
+from ejecta.cli._common import (
+    emit_summary,
+    figures_option,
+    json_option,
+    out_option,
+    scenario_argument,
+    scheduler_option,
+    seed_option,
+    workers_option,
+)
 
 app = typer.Typer(
     help="Ejecta environment: launch model, particle populations, observation.",
@@ -27,16 +37,17 @@ def _progress_bar(total_label: str):  # noqa: ANN202 - rich objects
 
 @app.command("demo")
 def demo_cmd(
-    out: Path = typer.Option(Path("results/demo"), "--out", help="Output folder."),
+    out: Path = out_option(Path("results/demo")),
     n: int = typer.Option(300, "--n", min=1, max=100_000, help="Approximate particle count."),
-    seed: int = typer.Option(0, "--seed", min=0, help="Root seed."),
+    seed: int = seed_option(0),
     hours: float = typer.Option(
         48.0, "--hours", min=0.1, max=720.0, help="Longest flight followed [h]."
     ),
+    as_json: bool = json_option(),
 ) -> None:
     """Launch a few hundred particles from the default body with a simple speed distribution,
     propagate them to their outcome, write particles.parquet, manifest.json and figures."""
-    from ejecta.environment.demo import run_demo
+    from ejecta.app.environment import run_demo
 
     with _progress_bar("propagating") as bar:
         task = bar.add_task("particles", total=None)
@@ -45,34 +56,30 @@ def demo_cmd(
             bar.update(task, completed=done, total=total)
 
         summary = run_demo(out, n=n, seed=seed, t_max_h=hours, progress=cb)
-    typer.echo(json.dumps(summary, indent=2, default=str))
+    emit_summary(summary, as_json)
 
 
 @app.command("run")
 def run_cmd(
-    scenario: Path | None = typer.Argument(
-        None, help="Scenario TOML with an environment table (optional)."
-    ),
+    scenario: Path | None = scenario_argument("Scenario TOML with an [environment] table."),
     preset: str | None = typer.Option(None, "--preset", help="paper | literature."),
     days: float | None = typer.Option(None, "--days", min=0.001, help="Days of launches."),
-    seed: int | None = typer.Option(None, "--seed", min=0, help="Root seed."),
-    workers: int | None = typer.Option(None, "--workers", min=1, help="Local dask workers."),
-    scheduler: str | None = typer.Option(None, "--scheduler", help="Existing dask scheduler."),
+    seed: int | None = seed_option(),
+    workers: int | None = workers_option(),
+    scheduler: str | None = scheduler_option(),
     shape: Path | None = typer.Option(None, "--shape", help="OBJ shape file (km)."),
-    out: Path = typer.Option(Path("results/environment"), "--out", help="Output folder."),
-    figures: bool = typer.Option(True, "--figures/--no-figures", help="Write figures."),
+    out: Path = out_option(Path("results/environment")),
+    figures: bool = figures_option(),
+    as_json: bool = json_option(),
 ) -> None:
     """Run a population: draw launches, propagate, observe; write particles.parquet,
     manifest.json, summary.json and figures."""
-    from ejecta.config import ConfigError
-    from ejecta.environment.runner import load_scenario, run_and_write
+    from ejecta.app.environment import load_scenario, resolve_scenario, run_and_write
+    from ejecta.results import check_out_dir
 
     if preset is not None and preset not in ("paper", "literature"):
         raise typer.BadParameter(f"--preset must be 'paper' or 'literature', got {preset!r}")
-    try:
-        sc = load_scenario(scenario)
-    except ConfigError as err:
-        raise typer.BadParameter(str(err)) from None
+    sc = load_scenario(scenario)
     overrides = {
         "preset": preset,
         "days": days,
@@ -81,13 +88,14 @@ def run_cmd(
         "scheduler": scheduler,
         "shape_path": str(shape) if shape else None,
     }
+    # Every input is checked before the progress bar starts or any folder is made.
+    sc = resolve_scenario(sc, overrides)
+    check_out_dir(out, "environment run")
     with _progress_bar("propagating") as bar:
         task = bar.add_task("particles", total=None)
 
         def cb(done: int, total: int) -> None:
             bar.update(task, completed=done, total=total)
 
-        summary = run_and_write(
-            sc, out, overrides=overrides, figures=figures, progress=cb, command="environment run"
-        )
-    typer.echo(json.dumps(summary, indent=2, default=str))
+        summary = run_and_write(sc, out, figures=figures, progress=cb, command="environment run")
+    emit_summary(summary, as_json)

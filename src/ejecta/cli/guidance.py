@@ -7,6 +7,8 @@ from pathlib import Path
 
 import typer
 
+from ejecta.cli._common import out_option, seed_option
+
 app = typer.Typer(
     help="Neural-network Lambert guidance: train (Levenberg-Marquardt), evaluate, intercept.",
     no_args_is_help=True,
@@ -16,12 +18,12 @@ app = typer.Typer(
 @app.command("train")
 def train_cmd(
     scenario: Path = typer.Argument(..., help="Scenario TOML (see scenarios/guidance_*.toml)."),
-    out: Path | None = typer.Option(None, "--out", help="Result folder (default: the scenario's)."),
+    out: Path | None = out_option(None, "Result folder (default: the scenario's)."),
 ) -> None:
     """Generate the data set, train the networks, evaluate them, write model and results."""
+    from ejecta.app.guidance import run_train_scenario
     from ejecta.config import ConfigError, load_toml
     from ejecta.guidance.config import TrainScenario
-    from ejecta.guidance.study import run_train_scenario
 
     try:
         cfg = load_toml(scenario, TrainScenario)
@@ -39,8 +41,8 @@ def train_cmd(
 @app.command("evaluate")
 def evaluate_cmd(
     model: str = typer.Argument("default", help="Model .npz, or 'default' for the shipped one."),
-    n: int = typer.Option(10000, "--n", help="Test problems drawn from the model's domain."),
-    seed: int = typer.Option(7, "--seed", help="Seed of the test set."),
+    n: int = typer.Option(10000, "--n", min=1, help="Test problems drawn from the model's domain."),
+    seed: int = seed_option(7, "Seed of the test set."),
 ) -> None:
     """Print a model's test errors (JSON): rms, worst cases, where the errors sit."""
     from ejecta.guidance import Surrogate, default_surrogate_path
@@ -55,8 +57,8 @@ def evaluate_cmd(
 @app.command("intercept")
 def intercept_cmd(
     model: str = typer.Option("default", "--model", help="Surrogate .npz or 'default'."),
-    mc: int = typer.Option(0, "--mc", help="Monte Carlo cases (0: only the paper's case)."),
-    seed: int = typer.Option(1, "--seed", help="Monte Carlo root seed."),
+    mc: int = typer.Option(0, "--mc", min=0, help="Monte Carlo cases (0: only the paper's case)."),
+    seed: int = seed_option(1, "Monte Carlo root seed."),
     figure: Path | None = typer.Option(None, "--figure", help="Save the Figure-9 plot here."),
 ) -> None:
     """Closed-loop intercept, re-planning every 1250 s: networks vs exact Lambert."""

@@ -7,6 +7,7 @@ import json
 import numpy as np
 import typer
 
+from ejecta.cli._common import json_option
 from ejecta.constants import BODIES, get_body_constants
 
 app = typer.Typer(
@@ -46,26 +47,46 @@ def lambert_cmd(
         "bennu", "--body", help=f"Body whose cited GM to use: {', '.join(sorted(BODIES))}."
     ),
     max_revs: int | None = typer.Option(
-        None, "--max-revs", help="Largest revolution count to list (default: all that exist)."
+        None,
+        "--max-revs",
+        min=0,
+        help="Largest revolution count to list (default: all that exist, at most 100).",
     ),
     retrograde: bool = typer.Option(False, "--retrograde", help="Retrograde (h_z < 0) transfers."),
-    as_json: bool = typer.Option(False, "--json", help="Print JSON instead of a table."),
+    as_json: bool = json_option(),
 ) -> None:
     """Print every solution: revolutions, branch, v1, v2 (m/s), minimum radius along the arc."""
-    from ejecta.lambert import LambertError, solve_all
+    import warnings
+
+    from ejecta.lambert import LambertError, LambertRevolutionCapWarning, solve_all
 
     vec1 = _parse_vec(r1, "R1")
     vec2 = _parse_vec(r2, "R2")
+    # The body's volume-equivalent radius flags arcs that pass inside it (None with --mu alone).
+    radius = None
     if mu is None:
         try:
-            mu = get_body_constants(body).gm
+            constants = get_body_constants(body)
         except KeyError as err:
             raise typer.BadParameter(str(err.args[0])) from None
+        mu, radius = constants.gm, constants.radius_vol_eq
     try:
-        sols = solve_all(mu, vec1, vec2, tof, max_revs=max_revs, prograde=not retrograde)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", LambertRevolutionCapWarning)
+            sols = solve_all(mu, vec1, vec2, tof, max_revs=max_revs, prograde=not retrograde)
     except LambertError as err:
         typer.echo(f"error: {err}", err=True)
         raise typer.Exit(code=2) from None
+    for w in caught:
+        typer.echo(f"warning: {w.message}", err=True)
+    inside = [s for s in sols if radius is not None and s.r_min < radius]
+    if inside:
+        low = min(inside, key=lambda s: s.r_min)
+        typer.echo(
+            f"warning: {len(inside)} of {len(sols)} arcs pass inside {body} (closest approach "
+            f"{low.r_min:.1f} m, {low.revs} rev; volume-equivalent radius {radius:.1f} m)",
+            err=True,
+        )
     if as_json:
         out = {"mu": mu, "r1": vec1.tolist(), "r2": vec2.tolist(), "tof": tof}
         out["solutions"] = [s.as_dict() for s in sols]

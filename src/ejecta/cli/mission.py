@@ -7,6 +7,17 @@ from pathlib import Path
 
 import typer
 
+from ejecta.cli._common import (
+    DEFAULT_WORKERS,
+    UserError,
+    emit_summary,
+    json_option,
+    out_option,
+    scenario_argument,
+    scheduler_option,
+    seed_option,
+    workers_option,
+)
 from ejecta.config import ConfigError
 
 app = typer.Typer(
@@ -14,51 +25,53 @@ app = typer.Typer(
 )
 
 
+def _given(**options: object) -> dict[str, object]:
+    """The command-line overrides the user gave (an option left out is ``None``: not passed)."""
+    return {k.replace("__", "."): v for k, v in options.items() if v is not None}
+
+
 def _fail(err: Exception) -> None:
-    typer.echo(f"error: {err}", err=True)
-    raise typer.Exit(code=2)
+    raise UserError(str(err))
 
 
 @app.command("run")
 def run_cmd(
-    scenario: Path | None = typer.Argument(
-        None, help="Scenario TOML (default: built-in defaults)."
-    ),
-    events: int | None = typer.Option(None, "--events", "-n", help="Number of attempts."),
-    seed: int | None = typer.Option(None, "--seed", "-s", help="Root seed."),
-    workers: int = typer.Option(1, "--workers", "-w", help="Local dask worker processes."),
-    scheduler: str | None = typer.Option(None, "--scheduler", help="Existing dask scheduler."),
-    out: Path = typer.Option(Path("results/mission"), "--out", "-o", help="Campaign folder."),
+    scenario: Path | None = scenario_argument("Scenario TOML (default: built-in defaults)."),
+    events: int | None = typer.Option(None, "--events", "-n", min=1, help="Number of attempts."),
+    seed: int | None = seed_option(),
+    workers: int | None = workers_option(),
+    scheduler: str | None = scheduler_option(),
+    out: Path = out_option(Path("results/mission"), "Campaign folder."),
     resume: Path | None = typer.Option(None, "--resume", help="Resume the campaign in DIR."),
     batch_size: int | None = typer.Option(None, "--batch-size", help="Attempts per task/file."),
     report: bool = typer.Option(False, "--report/--no-report", help="Write the HTML report."),
     progress: bool = typer.Option(True, "--progress/--no-progress", help="Progress bar."),
+    as_json: bool = json_option(),
 ) -> None:
     """Run N capture attempts and stream them to DIR/attempts.parquet (+ manifest.json)."""
-    from ejecta.mission.campaign import run_campaign
+    from ejecta.mission.campaign import count_attempts, run_campaign
     from ejecta.mission.config import load_scenario
 
+    workers = workers or DEFAULT_WORKERS
     try:
         if resume is not None:
             scen = None
             if scenario is not None or events is not None or seed is not None:
                 scen = load_scenario(
                     scenario,
-                    **{
-                        "campaign.events": events,
-                        "campaign.seed": seed,
-                        "campaign.batch_size": batch_size,
-                    },
+                    **_given(
+                        campaign__events=events,
+                        campaign__seed=seed,
+                        campaign__batch_size=batch_size,
+                    ),
                 )
             out = resume
         else:
             scen = load_scenario(
                 scenario,
-                **{
-                    "campaign.events": events,
-                    "campaign.seed": seed,
-                    "campaign.batch_size": batch_size,
-                },
+                **_given(
+                    campaign__events=events, campaign__seed=seed, campaign__batch_size=batch_size
+                ),
             )
         res = run_campaign(
             scen,
@@ -71,12 +84,31 @@ def run_cmd(
     except (ConfigError, ValueError) as err:
         _fail(err)
         return
-    typer.echo(
-        f"{res.n_attempts} attempts, {res.n_success} captured and returned "
-        f"({100 * res.success_rate:.1f}%) -> {res.out_dir}"
-    )
+    except KeyboardInterrupt:
+        n, ok = count_attempts(out)
+        typer.echo(
+            f"\ninterrupted: {n} attempts written to {out} ({ok} returned); resume with: "
+            f"ejecta mission run --resume {out}",
+            err=True,
+        )
+        raise typer.Exit(code=130) from None
+    if as_json:
+        emit_summary(
+            {
+                "attempts": res.n_attempts,
+                "returned": res.n_success,
+                "success_rate": res.success_rate,
+                "out": str(res.out_dir),
+            },
+            True,
+        )
+    else:
+        typer.echo(
+            f"{res.n_attempts} attempts, {res.n_success} captured and returned "
+            f"({100 * res.success_rate:.1f}%) -> {res.out_dir}"
+        )
     if report:
-        from ejecta.mission.report import write_report
+        from ejecta.app.report import write_report
 
         path = write_report(out)
         typer.echo(f"report: {path}")
@@ -84,21 +116,22 @@ def run_cmd(
 
 @app.command("days")
 def days_cmd(
-    scenario: Path | None = typer.Argument(None, help="Scenario TOML (default: built-in)."),
+    scenario: Path | None = scenario_argument("Scenario TOML (default: built-in)."),
     days: float | None = typer.Option(None, "--days", "-d", help="Days of activity."),
     replicates: int | None = typer.Option(None, "--replicates", "-r", help="Repeats per variant."),
-    seed: int | None = typer.Option(None, "--seed", "-s", help="Root seed."),
-    workers: int = typer.Option(1, "--workers", "-w", help="Local dask worker processes."),
-    scheduler: str | None = typer.Option(None, "--scheduler", help="Existing dask scheduler."),
-    out: Path = typer.Option(Path("results/mission_days"), "--out", "-o", help="Output folder."),
+    seed: int | None = seed_option(),
+    workers: int | None = workers_option(),
+    scheduler: str | None = scheduler_option(),
+    out: Path = out_option(Path("results/mission_days")),
 ) -> None:
     """D days of Bennu activity with the whole fleet; samples returned per week per variant."""
     from ejecta.mission.config import load_scenario
     from ejecta.mission.days import run_days
 
+    workers = workers or DEFAULT_WORKERS
     try:
         scen = load_scenario(
-            scenario, **{"days.days": days, "days.replicates": replicates, "campaign.seed": seed}
+            scenario, **_given(days__days=days, days__replicates=replicates, campaign__seed=seed)
         )
         summary = run_days(scen, out, workers=workers, scheduler=scheduler)
     except (ConfigError, ValueError) as err:
@@ -110,16 +143,16 @@ def days_cmd(
 
 @app.command("attempt")
 def attempt_cmd(
-    scenario: Path | None = typer.Argument(None, help="Scenario TOML (default: built-in)."),
-    index: int = typer.Option(0, "--index", "-i", help="Attempt number."),
-    seed: int | None = typer.Option(None, "--seed", "-s", help="Root seed."),
+    scenario: Path | None = scenario_argument("Scenario TOML (default: built-in)."),
+    index: int = typer.Option(0, "--index", "-i", min=0, help="Attempt number."),
+    seed: int | None = seed_option(),
 ) -> None:
     """Run one attempt in this process and print its row as JSON."""
     from ejecta.mission.attempt import run_attempt
     from ejecta.mission.config import load_scenario
 
     try:
-        scen = load_scenario(scenario, **{"campaign.seed": seed})
+        scen = load_scenario(scenario, **_given(campaign__seed=seed))
         row = run_attempt(scen, index)
     except (ConfigError, ValueError) as err:
         _fail(err)

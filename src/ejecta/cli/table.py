@@ -8,6 +8,15 @@ from typing import TYPE_CHECKING
 
 import typer
 
+from ejecta.cli._common import (
+    deprecated_option,
+    figures_option,
+    json_option,
+    out_option,
+    scenario_argument,
+    take_deprecated,
+)
+
 if TYPE_CHECKING:
     from ejecta.testbed.config import TableScenario
 
@@ -27,18 +36,19 @@ def _scenario(path: Path | None) -> TableScenario:
     try:
         return load_toml(path, TableScenario, section="table")
     except ConfigError as err:
-        raise typer.BadParameter(str(err), param_hint="--scenario") from None
+        raise typer.BadParameter(str(err), param_hint="SCENARIO") from None
 
 
 @app.command("design")
 def design_cmd(
+    scenario: Path | None = scenario_argument("Scenario TOML (scenarios/thrusters_table_*.toml)."),
     body: str = typer.Option(None, "--body", help="Body name (default bennu)."),
     scale: float = typer.Option(None, "--scale", min=1e-9, help="Body metres per table metre."),
     time_scale: float = typer.Option(
         None, "--time-scale", min=1e-9, help="Body seconds per table second."
     ),
     size: float = typer.Option(None, "--size", min=1e-6, help="Table edge [m]."),
-    out: Path = typer.Option(Path("table"), "--out", help="Output folder."),
+    out: Path = out_option(Path("table")),
     gravity: str = typer.Option(None, "--gravity", help="point_mass or polyhedron."),
     resolution: float = typer.Option(None, "--resolution", min=1e-6, help="Grid spacing [m]."),
     max_slope: float = typer.Option(None, "--max-slope-deg", help="Slope clip [deg]."),
@@ -46,17 +56,16 @@ def design_cmd(
     centrifugal: bool = typer.Option(
         None, "--centrifugal/--no-centrifugal", help="Build the body-frame centrifugal term in."
     ),
-    scenario: Path | None = typer.Option(
-        None, "--scenario", help="scenarios/thrusters_table_*.toml"
-    ),
-    as_json: bool = typer.Option(False, "--json", help="Print the metrics as JSON."),
+    as_json: bool = json_option(),
+    scenario_opt: Path | None = deprecated_option("--scenario", "the positional SCENARIO"),
 ) -> None:
     """Compute the surface z = h(x, y), export height map (NPY, CSV), STL and a figure."""
-    from ejecta.results import write_manifest
-    from ejecta.testbed import design_table
+    scenario = take_deprecated(scenario_opt, "--scenario", "the positional SCENARIO", scenario)
+    from ejecta.app.testbed import design_and_write
+    from ejecta.config import apply_overrides
 
     scen = _scenario(scenario)
-    d = scen.design.model_dump()
+    d = {}
     for key, val in (
         ("body", body),
         ("scale", scale),
@@ -70,25 +79,8 @@ def design_cmd(
     ):
         if val is not None:
             d[key] = val
-    try:
-        cfg = type(scen.design).model_validate(d)
-        design = design_table(
-            cfg.body,
-            gravity=cfg.gravity,
-            scale=cfg.scale,
-            time_scale=cfg.time_scale,
-            size_m=cfg.size_m,
-            resolution_m=cfg.resolution_m,
-            max_slope_deg=cfg.max_slope_deg,
-            machining_m=cfg.machining_m,
-            include_centrifugal=cfg.include_centrifugal,
-        )
-    except ValueError as err:
-        raise typer.BadParameter(str(err)) from None
-    paths = design.save(out)
-    write_manifest(
-        out, seed=scen.seed, config=cfg, command="table design", extra={"metrics": design.metrics}
-    )
+    cfg = apply_overrides(scen.design, d, source="table design options")
+    design, paths = design_and_write(cfg, out, seed=scen.seed)
     if as_json:
         typer.echo(json.dumps(design.metrics, indent=2))
     else:
@@ -99,6 +91,7 @@ def design_cmd(
 
 @app.command("simulate")
 def simulate_cmd(
+    scenario: Path | None = scenario_argument("Scenario TOML (scenarios/thrusters_table_*.toml)."),
     design_dir: Path = typer.Option(Path("table"), "--design", help="Folder of `table design`."),
     case: list[str] | None = typer.Option(None, "--case", help="hop, orbit, intercept (repeat)."),
     friction: float | None = typer.Option(None, "--friction", min=0.0, help="Coulomb mu."),
@@ -106,20 +99,21 @@ def simulate_cmd(
     thrusters: bool | None = typer.Option(
         None, "--thrusters/--no-thrusters", help="Track the reference with a 6-thruster puck."
     ),
-    scenario: Path | None = typer.Option(
-        None, "--scenario", help="scenarios/thrusters_table_*.toml"
-    ),
-    out: Path | None = typer.Option(None, "--out", help="Folder for Parquet, manifest, PNG."),
-    as_json: bool = typer.Option(False, "--json", help="Print the metrics as JSON."),
+    out: Path | None = out_option(None, "Folder for Parquet, manifest, PNG."),
+    figures: bool = figures_option(),
+    as_json: bool = json_option(),
+    scenario_opt: Path | None = deprecated_option("--scenario", "the positional SCENARIO"),
 ) -> None:
     """Fly the puck on the designed table and compare with the scaled orbits (similarity error)."""
-    from ejecta.testbed import TableDesign, run_case
-    from ejecta.testbed.puck import planar_ring_layout
+    scenario = take_deprecated(scenario_opt, "--scenario", "the positional SCENARIO", scenario)
+    from ejecta.app.testbed import simulate_and_write
 
     if not (design_dir / "fields.npz").is_file():
         raise typer.BadParameter(f"no table design in {design_dir}", param_hint="--design")
+    from ejecta.config import apply_overrides
+
     scen = _scenario(scenario)
-    p = scen.puck.model_dump()
+    p: dict = {}
     if case:
         p["cases"] = case
     if friction is not None:
@@ -128,43 +122,8 @@ def simulate_cmd(
         p["tilt_rad"] = [tilt_urad * 1e-6, 0.0]
     if thrusters is not None:
         p["thrusters"] = thrusters
-    try:
-        cfg = type(scen.puck).model_validate(p)
-    except ValueError as err:
-        raise typer.BadParameter(str(err)) from None
-    design = TableDesign.load(design_dir)
-    layout = planar_ring_layout() if cfg.thrusters else None
-    metrics = {}
-    for c in cfg.cases:
-        try:
-            res = run_case(
-                design,
-                c,
-                n_out=cfg.n_out,
-                thrusters=layout,
-                mu_friction=cfg.mu_friction,
-                viscous_per_s=cfg.viscous_per_s,
-                tilt_rad=tuple(cfg.tilt_rad),
-            )
-        except ValueError as err:
-            raise typer.BadParameter(str(err)) from None
-        metrics[c] = res.metrics
-        if out is not None:
-            from ejecta.plotting.testbed import puck_figure
-            from ejecta.results import write_table
-
-            write_table(res.history, out / f"puck_{c}.parquet")
-            puck_figure(res, design).savefig(out / f"puck_{c}.png", dpi=110)
-    if out is not None:
-        from ejecta.results import write_manifest
-
-        write_manifest(
-            out,
-            seed=scen.seed,
-            config=cfg,
-            command="table simulate",
-            extra={"metrics": metrics, "design": str(design_dir)},
-        )
+    cfg = apply_overrides(scen.puck, p, source="table simulate options")
+    metrics = simulate_and_write(design_dir, cfg, out, seed=scen.seed, figures=figures)
     if as_json:
         typer.echo(json.dumps(metrics, indent=2))
     else:

@@ -8,6 +8,16 @@ from typing import TYPE_CHECKING
 
 import typer
 
+from ejecta.cli._common import (
+    deprecated_option,
+    figures_option,
+    json_option,
+    out_option,
+    scenario_argument,
+    seed_option,
+    take_deprecated,
+)
+
 if TYPE_CHECKING:
     from ejecta.thrusters.geometry import ThrusterSet
 
@@ -30,7 +40,7 @@ def _load(layout: str) -> ThrusterSet:
 @app.command("check")
 def check_cmd(
     layout: str = typer.Argument(..., help="Layout JSON file or the name of a shipped layout."),
-    as_json: bool = typer.Option(False, "--json", help="Print the full report as JSON."),
+    as_json: bool = json_option(),
     details: bool = typer.Option(
         True, "--details/--no-details", help="Per-failure axis authority and min fuel (LPs)."
     ),
@@ -71,9 +81,12 @@ def layouts_cmd() -> None:
 
 @app.command("design")
 def design_cmd(
+    scenario: Path | None = scenario_argument(
+        "Scenario TOML whose [thrusters.design] table sets the options."
+    ),
     n: int = typer.Option(9, "--n", min=7, help="Number of thrusters (>= 9 for fault tolerance)."),
-    seed: int = typer.Option(0, "--seed", min=0, help="Root seed."),
-    out: Path = typer.Option(Path("layout.json"), "--out", help="Layout JSON to write."),
+    seed: int = seed_option(0),
+    out: Path = out_option(Path("layout.json"), "Layout JSON to write."),
     objective: str = typer.Option(
         "worst_failure", "--objective", help="worst_failure (single-failure radius) or nominal."
     ),
@@ -85,18 +98,17 @@ def design_cmd(
     max_gen: int = typer.Option(400, "--max-gen", min=1, help="GA generations cap per restart."),
     slp_iter: int = typer.Option(300, "--slp-iter", min=0, help="SLP iterations per candidate."),
     pop_size: int = typer.Option(100, "--pop", min=4, help="GA population."),
-    scenario: Path | None = typer.Option(
-        None, "--scenario", help="Take the options from the [thrusters.design] table of a TOML."
-    ),
+    scenario_opt: Path | None = deprecated_option("--scenario", "the positional SCENARIO"),
     box: str | None = typer.Option(
         None, "--box", help="CubeSat box bus edges 'x,y,z' [m] instead of the sphere."
     ),
     figure: Path | None = typer.Option(None, "--figure", help="Also save a 3D figure (PNG)."),
-    as_json: bool = typer.Option(False, "--json", help="Print the result as JSON."),
+    as_json: bool = json_option(),
 ) -> None:
     """Genetic search (pymoo) + minimax SLP for the largest worst-failure command ball."""
     from ejecta.thrusters import check, design_layout
 
+    scenario = take_deprecated(scenario_opt, "--scenario", "the positional SCENARIO", scenario)
     if scenario is not None:
         from ejecta.config import ConfigError, load_toml
         from ejecta.thrusters.config import ThrustersScenario
@@ -104,9 +116,9 @@ def design_cmd(
         try:
             d = load_toml(scenario, ThrustersScenario, section="thrusters").design
         except ConfigError as err:
-            raise typer.BadParameter(str(err), param_hint="--scenario") from None
+            raise typer.BadParameter(str(err), param_hint="SCENARIO") from None
         if d is None:
-            raise typer.BadParameter("no [thrusters.design] table", param_hint="--scenario")
+            raise typer.BadParameter("no [thrusters.design] table", param_hint="SCENARIO")
         n, seed, objective, radius = d.n, d.seed, d.objective, d.radius_m
         max_thrust, plume, restarts = d.max_thrust_n, d.plume_half_angle_deg, d.restarts
         pop_size, slp_iter, time_s = d.pop_size, d.slp_iter, d.time_s or time_s
@@ -158,7 +170,8 @@ def design_cmd(
 
 @app.command("simulate")
 def simulate_cmd(
-    scenario: Path | None = typer.Option(None, "--scenario", help="scenarios/thrusters_*.toml."),
+    scenario: Path | None = scenario_argument("Scenario TOML (scenarios/thrusters_*.toml)."),
+    scenario_opt: Path | None = deprecated_option("--scenario", "the positional SCENARIO"),
     layout: str | None = typer.Option(None, "--layout", help="Override the scenario layout."),
     allocator: list[str] | None = typer.Option(
         None, "--allocator", help="pinv_null and/or lp (repeat); default: the scenario's."
@@ -168,10 +181,12 @@ def simulate_cmd(
     ),
     duration: float | None = typer.Option(None, "--duration", min=0.1, help="Run length [s]."),
     wheels: bool | None = typer.Option(None, "--wheels/--no-wheels", help="Reaction wheels."),
-    out: Path | None = typer.Option(None, "--out", help="Result folder (Parquet, manifest, PNG)."),
-    as_json: bool = typer.Option(False, "--json", help="Print the metrics as JSON."),
+    out: Path | None = out_option(None, "Result folder (Parquet, manifest, PNG)."),
+    figures: bool = figures_option(),
+    as_json: bool = json_option(),
 ) -> None:
     """Closed-loop 6-DOF manoeuvre with PWM thrusters, a mid-manoeuvre failure, each allocator."""
+    scenario = take_deprecated(scenario_opt, "--scenario", "the positional SCENARIO", scenario)
     from ejecta.config import ConfigError, load_toml, validate_config
     from ejecta.thrusters.config import ThrustersScenario
     from ejecta.thrusters.simulate import compare_allocators
@@ -189,6 +204,11 @@ def simulate_cmd(
             sim["allocators"] = allocator
         if fail is not None:
             f = fail.strip().lower()
+            if f not in ("none", "busiest") and not f.isdigit():
+                raise typer.BadParameter(
+                    f"must be a thruster index, 'busiest' or 'none', got {fail!r}",
+                    param_hint="--fail",
+                )
             sim["failure"]["thruster"] = (
                 None if f == "none" else ("busiest" if f == "busiest" else int(f))
             )
@@ -200,23 +220,35 @@ def simulate_cmd(
     except (ConfigError, ValueError) as err:
         raise typer.BadParameter(str(err)) from None
     lay = _load(scen.simulation.layout)
+    failed = scen.simulation.failure.thruster
+    if isinstance(failed, int) and not 0 <= failed < lay.n:
+        raise typer.BadParameter(
+            f"the failed thruster must be an index in [0, {lay.n - 1}] for layout "
+            f"{lay.name!r}, 'busiest' or 'none'; got {failed}",
+            param_hint="--fail",
+        )
+    if out is not None:
+        from ejecta.results import check_out_dir
+
+        check_out_dir(out, "thrusters simulate")
     results = compare_allocators(lay, scen.simulation)
     metrics = {name: r.metrics for name, r in results.items()}
     if out is not None:
-        from ejecta.results import write_manifest, write_table
-
-        for name, r in results.items():
-            write_table(r.history, out / f"history_{name}.parquet")
-        write_manifest(
-            out,
-            seed=scen.seed,
-            config=scen,
-            command="thrusters simulate",
-            extra={"metrics": metrics, "layout": lay.to_dict()},
-        )
         from ejecta.plotting.thrusters import time_history_figure
+        from ejecta.results import staged_output, write_manifest, write_table
 
-        time_history_figure(results).savefig(out / "time_history.png", dpi=110)
+        with staged_output(out, "thrusters simulate") as tmp:
+            for name, r in results.items():
+                write_table(r.history, tmp / f"history_{name}.parquet")
+            write_manifest(
+                tmp,
+                seed=scen.seed,
+                config=scen,
+                command="thrusters simulate",
+                extra={"metrics": metrics, "layout": lay.to_dict()},
+            )
+            if figures:
+                time_history_figure(results).savefig(tmp / "time_history.png", dpi=110)
     if as_json:
         typer.echo(json.dumps(metrics, indent=2))
     else:
@@ -229,7 +261,7 @@ def simulate_cmd(
 @app.command("plot")
 def plot_cmd(
     layout: str = typer.Argument(..., help="Layout JSON file or shipped layout name."),
-    out: Path = typer.Option(Path("layout.png"), "--out", help="PNG (or .html for plotly 3D)."),
+    out: Path = out_option(Path("layout.png"), "PNG (or .html for plotly 3D)."),
 ) -> None:
     """3D figure of the bus and thrusters (the paper's Figure 10, upper half)."""
     lay = _load(layout)

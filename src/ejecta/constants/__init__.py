@@ -22,6 +22,13 @@ from ejecta.constants.ryugu import RYUGU
 BODIES: dict[str, BodyConstants] = {c.name: c for c in (BENNU, RYUGU, KW4_ALPHA)}
 
 
+class UnknownBodyError(KeyError, ValueError):
+    """A body name that has no constants: a KeyError for lookups, a ValueError for user input."""
+
+    def __str__(self) -> str:  # KeyError would quote the whole message
+        return str(self.args[0]) if self.args else ""
+
+
 def get_body_constants(name: str) -> BodyConstants:
     """Return the cited constants of a body by name (case-insensitive).
 
@@ -32,13 +39,23 @@ def get_body_constants(name: str) -> BodyConstants:
 
     Raises
     ------
-    KeyError
-        If the body is unknown; the message lists the known bodies.
+    UnknownBodyError
+        (a KeyError and a ValueError) if the body is unknown; the message lists the known
+        bodies.
     """
     key = name.strip().lower()
     if key not in BODIES:
-        raise KeyError(f"unknown body {name!r}; known bodies: {sorted(BODIES)}")
+        raise UnknownBodyError(f"unknown body {name!r}; known bodies: {sorted(BODIES)}")
     return BODIES[key]
 
 
-__all__ = ["BENNU", "BODIES", "G", "KW4_ALPHA", "RYUGU", "BodyConstants", "get_body_constants"]
+__all__ = [
+    "BENNU",
+    "BODIES",
+    "G",
+    "KW4_ALPHA",
+    "RYUGU",
+    "BodyConstants",
+    "UnknownBodyError",
+    "get_body_constants",
+]

@@ -26,7 +26,11 @@ coefficients, lo (3,) the position of node (0, 0, 0) [m], inv_h [1/m], the radii
 harmonic data of :mod:`ejecta.core.harmonics` (C, S unnormalised), cell_ptr (nx-1, ny-1, nz-1)
 int64 (-1: no list; shape (1, 1, 1) when unused), cell_start (M+1,), cell_facets (K,), cell_lb
 (M,) a lower bound of each listed cell's distance to the surface [m], then the seven items of
-the polyhedron kernel data (flattened: numba's parallel loops reject nested tuples).
+the polyhedron kernel data (flattened: numba's parallel loops reject nested tuples), then the
+eleven items of the near-surface correction of :mod:`ejecta.core.near_surface` (ns_ptr of shape
+(1, 1, 1) when unused). With the correction, the grid holds the smooth remainder U - C and the
+field inside ``r_in`` is ``spline + C``: the windowed closed-form terms of the facets near the
+point, with no sum over the whole mesh.
 """
 
 import math
@@ -34,6 +38,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from ejecta.core import near_surface as _ns
 from ejecta.core import polyhedron as _poly
 
 #: The exact -> grid hand-over starts at this fraction of exact_below from the surface.
@@ -217,6 +222,40 @@ def _tri_closest_point(r: np.ndarray, verts: np.ndarray, faces: np.ndarray, f: i
 
 
 @njit(cache=True, fastmath=True)
+def _smooth_eval(r: np.ndarray, data: tuple, out: np.ndarray) -> float:
+    """Grid field inside r_in: the B-spline plus, where listed, the near-surface correction."""
+    coef, lo, inv_h = data[0], data[1], data[2]
+    u = _spline_eval(r, coef, lo, inv_h, out)
+    ns_ptr = data[23]
+    if ns_ptr.shape[0] > 1:
+        ix = int(math.floor((r[0] - lo[0]) * inv_h))
+        iy = int(math.floor((r[1] - lo[1]) * inv_h))
+        iz = int(math.floor((r[2] - lo[2]) * inv_h))
+        c = ns_ptr[ix, iy, iz]
+        if c >= 0:
+            u += _ns.correction_at(
+                r,
+                c,
+                data[16],
+                data[17],
+                data[18],
+                data[19],
+                data[24],
+                data[25],
+                data[26],
+                data[27],
+                data[28],
+                data[29],
+                data[30],
+                data[31],
+                data[32],
+                data[33],
+                out,
+            )
+    return u
+
+
+@njit(cache=True, fastmath=True)
 def accel_potential_at(r: np.ndarray, data: tuple, out: np.ndarray) -> float:
     """Acceleration (3,) [m/s^2] into ``out``; returns U [m^2/s^2] (module docstring)."""
     coef, lo, inv_h, r_in, r_out, mu, rref, cc, ss, r_brill, tol = data[:11]
@@ -249,7 +288,7 @@ def accel_potential_at(r: np.ndarray, data: tuple, out: np.ndarray) -> float:
                     # the gradient of the blend, so the field stays conservative and continuous.
                     ae = np.empty(3)
                     ue = _poly.accel_potential_at(r, pdata, ae)
-                    ug = _spline_eval(r, coef, lo, inv_h, out)
+                    ug = _smooth_eval(r, data, out)
                     width = math.sqrt(exact_d2) - d_lo
                     x = (d - d_lo) / width
                     s = x * x * x * (10.0 - 15.0 * x + 6.0 * x * x)
@@ -259,12 +298,12 @@ def accel_potential_at(r: np.ndarray, data: tuple, out: np.ndarray) -> float:
                     out[1] = s * out[1] + (1.0 - s) * ae[1] + k * (r[1] - qy)
                     out[2] = s * out[2] + (1.0 - s) * ae[2] + k * (r[2] - qz)
                     return s * ug + (1.0 - s) * ue
-        return _spline_eval(r, coef, lo, inv_h, out)
+        return _smooth_eval(r, data, out)
     nmax = _degree_for(rr, r_brill, tol, cc.shape[0] - 1)
     if rr >= r_out:
         return _harmonics_eval(r, mu, rref, cc, ss, nmax, out)
     ag = np.empty(3)
-    ug = _spline_eval(r, coef, lo, inv_h, ag)
+    ug = _smooth_eval(r, data, ag)
     uh = _harmonics_eval(r, mu, rref, cc, ss, nmax, out)
     x = (rr - r_in) / (r_out - r_in)
     s = x * x * x * (10.0 - 15.0 * x + 6.0 * x * x)

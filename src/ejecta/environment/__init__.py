@@ -36,7 +36,6 @@ from ejecta.environment.population import (
     sample_trajectories,
 )
 from ejecta.environment.presets import PRESETS, get_preset
-from ejecta.environment.runner import load_scenario, run_and_write
 
 __all__ = [
     "OUTCOMES",
@@ -57,13 +56,11 @@ __all__ = [
     "get_preset",
     "landing_latitude_histogram",
     "launch_states",
-    "load_scenario",
     "mass_redeposition",
     "observation_biases",
     "observe",
     "observed_per_day",
     "propagate_launches",
-    "run_and_write",
     "run_population",
     "sample_launches",
     "sample_trajectories",

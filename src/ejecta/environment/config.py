@@ -188,6 +188,16 @@ class DynamicsConfig(StrictModel):
     escape_radius_m: float | None = Field(default=None, gt=0.0)
     fast_exact_below_m: float | None = Field(default=0.0, ge=0.0)
 
+    @field_validator("gravity")
+    @classmethod
+    def _known_gravity(cls, name: str) -> str:
+        # checked when the scenario loads, not when the first particle is propagated
+        from ejecta.gravity import GRAVITY_MODELS
+
+        if name not in GRAVITY_MODELS:
+            raise ValueError(f"unknown gravity model {name!r}; known: {sorted(GRAVITY_MODELS)}")
+        return name
+
     @model_validator(mode="after")
     def _thermal_needs_srp(self) -> DynamicsConfig:
         if self.thermal_emission and not self.srp:

@@ -281,6 +281,10 @@ def propagate_launches(
     return pd.DataFrame(cols, index=launches.index)
 
 
+def _identity(x: Any) -> Any:
+    return x
+
+
 def _chunk_task(
     body_spec: tuple,
     launches: pd.DataFrame,
@@ -368,7 +372,9 @@ def run_population(
         from ejecta.parallel import dask_client
 
         with dask_client(workers, scheduler) as client:
-            spec_f = client.scatter(spec, broadcast=True)
+            # A computed future, not scattered data: if the worker holding it dies, the scheduler
+            # recomputes it from the graph (scattered data is lost with its worker).
+            spec_f = client.submit(_identity, spec, pure=False)
             futs = [
                 client.submit(_chunk_task, spec_f, ch, dyn, sun, obs, pure=False) for ch in chunks
             ]

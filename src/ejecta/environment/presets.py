@@ -74,6 +74,7 @@
 
 from __future__ import annotations
 
+from ejecta.config import UnknownNameError
 from ejecta.environment.config import LaunchModel
 from ejecta.environment.distributions import Bands, Fixed, LogNormal, PowerLaw, Uniform
 
@@ -139,5 +140,5 @@ def get_preset(name: str) -> LaunchModel:
         If ``name`` is not one of ``PRESETS``.
     """
     if name not in PRESETS:
-        raise KeyError(f"unknown preset {name!r}; choose one of {sorted(PRESETS)}")
+        raise UnknownNameError(f"unknown preset {name!r}; choose one of {sorted(PRESETS)}")
     return PRESETS[name].model_copy(deep=True)

@@ -8,16 +8,30 @@ non-back-drivable drives (:mod:`.drive`), runs the capture state machine (:mod:`
 decides success by a caging test (:mod:`.capture`) and measures capture envelopes
 (:mod:`.envelope`).
 
+The shipped design is a family of five geometrically similar members (:mod:`.designs`), the
+daughter carrying the member for the estimated particle size; MuJoCo timestep and contact
+parameters follow the geometry (:func:`.model.geometric_timestep`); contact pressure and the
+crush test follow Hertz (:mod:`.contact`); the capture-probability envelope is measured on
+seeded rocks per cell with Wilson intervals (:mod:`.envelope`), weighted over the mission's
+contacts in :mod:`.population`; :mod:`.search` is the pymoo design search.
+
 Public API::
 
-    run_capture(...) -> dict          # one capture: captured, forces, time, energy ...
-    load_default_envelope()           # .captured(offset_m, rel_speed_m_s, spin_rad_s, diameter_m)
+    run_capture(...) -> dict          # one capture: captured, crushed, forces, pressure, design
+    default_design_for(diameter_m)    # the family member the mission sends
+    load_default_envelope()           # .probability(offset, speed, spin, diameter, misalign_deg)
 """
 
 from ejecta.grappler.capture import PULL_DIRECTIONS, cage_test, run_capture, scenario_with
 from ejecta.grappler.config import EnvelopeConfig, GrappleScenario
 from ejecta.grappler.controller import STRATEGIES, CaptureController, State
-from ejecta.grappler.envelope import CaptureEnvelope, load_default_envelope, sweep
+from ejecta.grappler.designs import FAMILY, Design, default_design_for, get_design
+from ejecta.grappler.envelope import (
+    CaptureEnvelope,
+    load_default_envelope,
+    sweep,
+    wilson_interval,
+)
 from ejecta.grappler.model import build_mjcf, build_model, initial_data
 
 __all__ = [
@@ -25,6 +39,11 @@ __all__ = [
     "STRATEGIES",
     "CaptureController",
     "CaptureEnvelope",
+    "Design",
+    "FAMILY",
+    "default_design_for",
+    "get_design",
+    "wilson_interval",
     "EnvelopeConfig",
     "GrappleScenario",
     "State",

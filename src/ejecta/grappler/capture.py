@@ -9,7 +9,7 @@ Success is decided by a test, never by eye (issue 8):
    from the same saved state, with a small force ``m_rock * pull_accel`` on the rock and its
    reaction on the bus for ``pull_time``. It is caged if in every direction it moves, relative to
    the bus, less than ``cage_tolerance`` rock radii and less than half the distance it would
-   drift free. With the defaults (0.4 m/s^2 for 0.7 s) a free rock drifts ~10 cm while a caged
+   drift free. With the defaults (9 m/s^2 for 0.15 s) a free rock drifts ~10 cm while a caged
    one moves at most its clearance in the cage, so the two separate clearly. This is the
    practical form of caging (Rimon & Blake, IJRR 18(9), 1999: the object
    cannot escape the closed-hand configuration), probed with finite pulls rather than computed
@@ -29,6 +29,7 @@ import mujoco
 import numpy as np
 
 from ejecta.grappler.config import GrappleScenario
+from ejecta.grappler.contact import effective_modulus, hertz_peak_pressure, windowed_peak
 from ejecta.grappler.controller import CaptureController, State
 from ejecta.grappler.model import build_model, initial_data
 
@@ -58,14 +59,28 @@ def scenario_with(
     rel_speed: float | None = None,
     seed: int | None = None,
     strategy: str | None = None,
-    **design: Any,
+    design: str | None = None,
+    **overrides: Any,
 ) -> GrappleScenario:
     """Copy of ``scenario`` (default: all defaults) with the common overrides applied, validated.
 
-    ``design`` keys are dotted paths into the scenario (``"arms.n_arms"``, ``"drive.speed"``,
-    ``"rock.spin_tilt"`` ...).
+    ``design`` names a member of the shipped family (:mod:`ejecta.grappler.designs`: ``"xs"``,
+    ``"s"``, ``"m"``, ``"l"``) or ``"auto"`` (the member the mission sends for ``rock_size``);
+    its parameters are applied before ``overrides``, whose keys are dotted paths into the
+    scenario (``"arms.n_arms"``, ``"drive.speed"``, ``"rock.spin_tilt"`` ...).
     """
     data = (scenario or GrappleScenario()).model_dump()
+    if design is not None:
+        from ejecta.grappler.designs import default_design_for, get_design
+
+        if design == "auto":
+            size = rock_size if rock_size is not None else data["rock"]["diameter"]
+            # Beyond the family's range the nearest member is the best the fleet can send (the
+            # rock's own range check below still rejects impossible sizes, naming rock.diameter).
+            des = default_design_for(min(max(float(size), 0.005), 0.10))
+        else:
+            des = get_design(design)
+        overrides = {**des.overrides(), **overrides}
     if rock_size is not None:
         data["rock"]["diameter"] = rock_size
     if offset is not None:
@@ -78,7 +93,7 @@ def scenario_with(
         data["seed"] = seed
     if strategy is not None:
         data["controller"]["strategy"] = strategy
-    for key, value in design.items():
+    for key, value in overrides.items():
         parts = key.replace("__", ".").split(".")
         node = data
         for p in parts[:-1]:
@@ -91,6 +106,24 @@ def scenario_with(
     from ejecta.config import validate_config
 
     return validate_config(GrappleScenario, data, source="run_capture arguments")
+
+
+def _design_name(sc: GrappleScenario) -> str:
+    """Name of the family member whose parameters ``sc`` carries, else ``"custom"``."""
+    from ejecta.grappler.designs import FAMILY
+
+    for des in FAMILY:
+        ov = des.overrides()
+        data = sc.model_dump()
+        same = True
+        for key, value in ov.items():
+            a, b = key.split(".")
+            if not math.isclose(float(data[a][b]), float(value), rel_tol=1e-9):
+                same = False
+                break
+        if same:
+            return des.name
+    return "custom"
 
 
 def cage_test(ctl: CaptureController) -> tuple[bool, np.ndarray]:
@@ -137,8 +170,9 @@ def run_capture(
     rel_speed: float | None = None,
     seed: int | None = None,
     strategy: str | None = None,
+    design: str | None = None,
     return_log: bool = False,
-    **design: Any,
+    **overrides: Any,
 ) -> dict[str, Any]:
     """Simulate one capture and test whether it succeeded.
 
@@ -158,9 +192,13 @@ def run_capture(
         Root seed (rock shape and attitude).
     strategy : {"ripple", "sequential", "naive"}, optional
         Deployment strategy (see :mod:`ejecta.grappler.controller`).
+    design : str, optional
+        Family member (``"xs"``, ``"s"``, ``"m"``, ``"l"``) or ``"auto"``: the design the mission
+        sends for ``rock_size`` (:func:`ejecta.grappler.designs.default_design_for`). Default:
+        ``"auto"`` when no ``scenario`` is given, else the scenario's own design.
     return_log : bool
         Include the time histories (``"log"``) and the compiled model (``"model"``).
-    **design
+    **overrides
         Further dotted overrides, e.g. ``**{"arms.n_arms": 4}``.
 
     Returns
@@ -178,6 +216,8 @@ def run_capture(
     ejecta.config.ConfigError
         If an argument is outside its allowed range (the message names it).
     """
+    if design is None and scenario is None:
+        design = "auto"
     sc = scenario_with(
         scenario,
         rock_size=rock_size,
@@ -186,7 +226,8 @@ def run_capture(
         rel_speed=rel_speed,
         seed=seed,
         strategy=strategy,
-        **design,
+        design=design,
+        **overrides,
     )
     wall0 = time.perf_counter()
     gm = build_model(sc)
@@ -218,8 +259,9 @@ def run_capture(
     sim_extra = 0.0
     if ctl.state == State.CHECK:
         damped = final_rate < c.rate_tolerance and final_speed < c.speed_tolerance
-        caged, disp = cage_test(ctl)
-        sim_extra = len(PULL_DIRECTIONS) * c.pull_time
+        if damped:  # an undamped rock fails anyway: the cage test is not run (NaN displacements)
+            caged, disp = cage_test(ctl)
+            sim_extra = len(PULL_DIRECTIONS) * c.pull_time
         hold = states == State.HOLD
         t_hold = t[hold]
         if t_hold.size:
@@ -234,17 +276,51 @@ def run_capture(
             reason = "not damped"
         elif not caged:
             reason = "not caged"
-    captured = bool(caged and damped)
+    # Rock strength: peak Hertzian pressure of the largest single contact (window-averaged).
+    active = states <= State.HOLD
+    f_single = windowed_peak(t[active], lg["force_max"][active]) if active.any() else 0.0
+    f_total = windowed_peak(t[active], lg["force_total"][active]) if active.any() else 0.0
+    e_star = effective_modulus(
+        sc.arms.pad_modulus, sc.arms.pad_poisson, sc.rock.youngs_modulus, sc.rock.poisson
+    )
+    p_peak = float(
+        hertz_peak_pressure(f_single, 0.5 * sc.arms.link_width, 0.5 * sc.rock.diameter, e_star)
+    )
+    crushed = bool(f_single > 0.0 and p_peak > sc.rock.strength)
+    # First impact: the net contact force on the rock from its momentum change per control
+    # period (zero gravity: contacts are the only force on it), over the first 40 ms after
+    # the first contact. An impulse, so it converges with the timestep where sampled
+    # instantaneous forces of a chaotic contact history do not.
+    first_impact = 0.0
+    touching = np.flatnonzero(lg["force_total"] > 0.0)
+    if touching.size and t.size > 1:
+        i0 = max(int(touching[0]) - 1, 0)
+        sel = (t >= t[i0]) & (t <= t[i0] + 0.04)
+        v = lg["v_rock"][sel]
+        if len(v) > 1:
+            dv = np.linalg.norm(np.diff(v, axis=0), axis=1)
+            first_impact = float(dv.max() * gm.model.body_mass[gm.rock_body] / ctl.dt)
+    if crushed:
+        reason = "crushed"
+    captured = bool(caged and damped and not crushed)
     wall = time.perf_counter() - wall0
     sim_time = float(d.time) + sim_extra
-    active = states <= State.HOLD
     out: dict[str, Any] = {
         "captured": captured,
+        "crushed": crushed,
         "caged": bool(caged),
         "damped": bool(damped),
         "reason": reason if not captured else "",
-        "peak_contact_force_n": float(lg["force_total"][active].max()) if active.any() else 0.0,
-        "peak_single_contact_force_n": float(lg["force_max"].max()) if t.size else 0.0,
+        "design": design if design not in (None, "auto") else _design_name(sc),
+        "peak_contact_force_n": f_total,
+        "peak_single_contact_force_n": f_single,
+        "peak_contact_pressure_pa": p_peak if f_single > 0.0 else 0.0,
+        "rock_strength_pa": sc.rock.strength,
+        "first_impact_force_n": first_impact,
+        "instant_peak_contact_force_n": float(lg["force_total"][active].max())
+        if active.any()
+        else 0.0,
+        "timestep_s": float(gm.model.opt.timestep),
         "holding_force_n": holding,
         "time_to_capture_s": t_capture,
         "deploy_time_s": float((ctl.t_hold if ctl.t_hold == ctl.t_hold else d.time) - ctl.t_deploy),

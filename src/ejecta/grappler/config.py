@@ -6,7 +6,9 @@ validated source. Values are SI (m, kg, s, rad, N, N m).
 
 Defaults describe a nanospacecraft-scale design: a 4 kg bus with a 10 cm front face carrying
 grappling arms of identical links driven by miniature worm drives (paper, "Generic Capture
-Mechanism"). Rock densities span 1,200-2,000 kg/m^3 and sizes 1-10 cm as in the issue (Bennu
+Mechanism"); they are the reference design (= family member ``xl``) that the shipped family
+of :mod:`ejecta.grappler.designs` scales down for smaller rocks. Rock densities span
+1,200-2,000 kg/m^3 and sizes 1-10 cm as in the issue (Bennu
 particle sizes of 1-10 cm: Lauretta et al. 2019, Science 366, eaay3544).
 """
 
@@ -30,19 +32,50 @@ class ArmConfig(StrictModel):
 
     n_arms: int = Field(6, ge=2, le=8, description="number of arms")
     n_links: int = Field(6, ge=2, le=12, description="links per arm")
-    link_length: float = Field(0.025, gt=0.005, le=0.1, description="link length [m]")
-    link_width: float = Field(0.006, gt=0.001, le=0.03, description="link (capsule) diameter [m]")
+    link_length: float = Field(0.025, ge=0.002, le=0.1, description="link length [m]")
+    link_width: float = Field(0.006, ge=0.0005, le=0.03, description="link (capsule) diameter [m]")
     link_mass: float = Field(0.005, gt=0.0, le=0.2, description="mass of one link [kg]")
     base_radius: float = Field(0.04, gt=0.0, le=0.2, description="radius of the arm-base ring [m]")
     q_min: float = Field(-1.2, ge=-math.pi, le=0.0, description="lower joint limit [rad]")
     q_max: float = Field(1.4, gt=0.0, le=math.pi, description="upper joint limit [rad]")
+    pad_modulus: float = Field(
+        0.5e6,
+        gt=1e4,
+        le=1e11,
+        description="Young's modulus of the links' contact pad [Pa] (soft silicone foam, "
+        "assumption)",
+    )
+    pad_poisson: float = Field(0.45, ge=0.0, lt=0.5, description="pad Poisson ratio [-]")
 
     @model_validator(mode="after")
     def _check_geometry(self) -> ArmConfig:
         if self.link_width >= 0.5 * self.link_length:
             raise ValueError(
-                f"link_width ({self.link_width}) must be below half the link_length "
+                f"arms.link_width ({self.link_width}) must be below half the arms.link_length "
                 f"({self.link_length})"
+            )
+        # Links colliding at rest: neighbouring arms' first links (radial, from the ring) must
+        # clear each other where they start, with 20 % of a link width to spare.
+        spacing = 2.0 * self.base_radius * math.sin(math.pi / self.n_arms)
+        if spacing < 1.2 * self.link_width:
+            raise ValueError(
+                f"arms.base_radius ({self.base_radius} m) too small for arms.n_arms "
+                f"({self.n_arms}) of arms.link_width {self.link_width} m: neighbouring stowed "
+                f"arms collide at rest (base spacing {spacing:.4g} m < 1.2 link widths)"
+            )
+        # Arms too short to reach the axis: after the first link stands up, the others must
+        # span the ring radius to bring the tip over the approach axis.
+        reach = (self.n_links - 1) * self.link_length
+        if reach < self.base_radius:
+            raise ValueError(
+                f"arms too short to reach the axis: (arms.n_links - 1) * arms.link_length = "
+                f"{reach:.4g} m < arms.base_radius = {self.base_radius} m"
+            )
+        # The joints together must turn an arm from lying outwards (0) to pointing inwards (pi).
+        if self.n_links * self.q_max < math.pi:
+            raise ValueError(
+                f"arms.q_max ({self.q_max} rad) x arms.n_links ({self.n_links}) < pi: the arm "
+                f"cannot curl over the rock"
             )
         return self
 
@@ -61,6 +94,13 @@ class DriveConfig(StrictModel):
     holding_torque: float = Field(1.0, gt=0.0, le=50.0, description="self-locking limit [N m]")
     grip_torque: float = Field(0.01, gt=0.0, le=5.0, description="closing preload torque [N m]")
     efficiency: float = Field(0.4, gt=0.0, le=1.0, description="worm gear efficiency [-]")
+    armature: float = Field(
+        1.0e-4,
+        gt=0.0,
+        le=1e-2,
+        description="reflected rotor inertia N^2 I_rotor at the joint [kg m^2] (worm ratio N ~ "
+        "100 on a ~1e-8 kg m^2 micro-motor rotor for the 2.5 cm links; scale with the motor)",
+    )
 
     @model_validator(mode="after")
     def _check_torques(self) -> DriveConfig:
@@ -118,6 +158,17 @@ class RockConfig(StrictModel):
     gap: float = Field(
         0.005, ge=0.0, le=0.2, description="gap between rock and stowed arms at deployment [m]"
     )
+    strength: float = Field(
+        0.44e6,
+        gt=0.0,
+        le=1e9,
+        description="crush limit on the peak contact pressure [Pa]: lower tensile strength of "
+        "Bennu's weaker boulder type, Rozitis et al. 2020 Sci. Adv. 6 eabc3699",
+    )
+    youngs_modulus: float = Field(
+        1.0e9, gt=1e5, le=1e12, description="rock Young's modulus [Pa] (assumption)"
+    )
+    poisson: float = Field(0.25, ge=0.0, lt=0.5, description="rock Poisson ratio [-]")
 
     @model_validator(mode="after")
     def _check_ratios(self) -> RockConfig:
@@ -134,12 +185,14 @@ class ControllerConfig(StrictModel):
     contact_threshold: float = Field(
         0.005, gt=0.0, le=10.0, description="touch level that counts as contact [N]"
     )
-    control_dt: float = Field(0.002, gt=0.0, le=0.05, description="controller period [s]")
+    control_dt: float = Field(
+        0.004, gt=0.0, le=0.05, description="controller period [s] (250 Hz by default)"
+    )
     close_angle: float = Field(
         0.15, ge=0.0, le=3.0, description="max extra closing rotation per joint [rad]"
     )
     close_time: float = Field(0.6, ge=0.0, le=10.0, description="closing phase length [s]")
-    hold_time: float = Field(1.0, ge=0.0, le=20.0, description="hold (damping) phase [s]")
+    hold_time: float = Field(0.5, ge=0.0, le=20.0, description="hold (damping) phase [s]")
     rate_tolerance: float = Field(
         0.3, gt=0.0, le=10.0, description="relative rate counted as damped [rad/s]"
     )
@@ -147,9 +200,9 @@ class ControllerConfig(StrictModel):
         0.01, gt=0.0, le=1.0, description="relative speed counted as damped [m/s]"
     )
     pull_accel: float = Field(
-        0.4, gt=0.0, le=10.0, description="cage-test pull, as acceleration of the rock [m/s^2]"
+        9.0, gt=0.0, le=50.0, description="cage-test pull, as acceleration of the rock [m/s^2]"
     )
-    pull_time: float = Field(0.7, gt=0.0, le=5.0, description="cage-test pull duration [s]")
+    pull_time: float = Field(0.15, gt=0.0, le=5.0, description="cage-test pull duration [s]")
     cage_tolerance: float = Field(
         1.0, gt=0.0, le=2.0, description="allowed pull displacement, in rock radii [-]"
     )
@@ -159,7 +212,13 @@ class ControllerConfig(StrictModel):
 class SimConfig(StrictModel):
     """Physics settings."""
 
-    timestep: float = Field(0.002, gt=0.0, le=0.01, description="MuJoCo time step [s]")
+    timestep: float | None = Field(
+        None,
+        gt=0.0,
+        le=0.01,
+        description="MuJoCo time step [s]; None: derived from the geometry "
+        "(ejecta.grappler.model.geometric_timestep)",
+    )
     gravity: Literal["zero", "bennu"] = "zero"
     friction: float = Field(0.6, ge=0.0, le=2.0, description="sliding friction coefficient [-]")
 
@@ -195,3 +254,15 @@ class EnvelopeConfig(StrictModel):
         default_factory=lambda: ["ripple"]
     )
     repeats: int = Field(1, ge=1, le=100, description="seeded repeats per grid point")
+
+
+#: Mass of one joint's worm drive [kg] (assumption: a 6 mm-class micro gearmotor with a worm
+#: stage, ~2.5 g, e.g. the 6 mm planetary micro-motors sold for micro-robotics).
+DRIVE_MASS_KG = 0.0025
+
+
+def legacy_design_mass(design: dict) -> float:
+    """Grappler mass [kg] of a pre-issue-14 envelope's design dict: links (5 g each, the old
+    default) plus one :data:`DRIVE_MASS_KG` drive per joint."""
+    n = int(design.get("n_arms", 6)) * int(design.get("n_links", 6))
+    return n * (0.005 + DRIVE_MASS_KG)

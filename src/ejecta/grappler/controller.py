@@ -91,6 +91,7 @@ class Log:
     sweep_beyond: list[float] = field(default_factory=list)
     qpos: list[np.ndarray] = field(default_factory=list)
     qpos_t: list[float] = field(default_factory=list)
+    v_rock: list[np.ndarray] = field(default_factory=list)
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The log as numpy arrays (one row per control step)."""
@@ -191,6 +192,7 @@ class CaptureController:
         self.eq_to_flat = -np.ones(self.m.neq, dtype=np.int64)
         self.eq_to_flat[self.lock_ids] = np.arange(n)
         self._lock_buf = np.zeros(n)
+        self._drive_cache: dict = {}
         self.kp, self.kv = drive_gains(self.cfg)
         self.touch_adr = gm.touch_adr.ravel()
         self.setpoint = d.qpos[self.qadr].copy()
@@ -223,6 +225,9 @@ class CaptureController:
         self.n_sub = max(1, round(self.cfg.controller.control_dt / self.m.opt.timestep))
         self.dt = self.n_sub * self.m.opt.timestep
         self.link_geom_set = set(int(g) for g in gm.link_geoms.ravel())
+        self._link_geoms_flat = gm.link_geoms.ravel().copy()
+        self._geom_seen = np.zeros(self.m.ngeom, dtype=bool)
+        self._link_bodies_flat = gm.link_bodies.ravel().copy()
         self._tick = 0
         self._r_rel: np.ndarray | None = None
         self._f6 = np.zeros(6)
@@ -248,6 +253,7 @@ class CaptureController:
             dr.holding_torque,
             self.kp,
             self.kv,
+            self._drive_cache,
         )
 
     def relative_state(self) -> tuple[np.ndarray, float, float]:
@@ -276,30 +282,36 @@ class CaptureController:
     def rock_contact_forces(self) -> tuple[float, float, bool]:
         """Total and largest normal contact force on the rock [N]; touch/contact consistency.
 
-        The third value is False if some link's touch sensor reads above the contact threshold
-        while MuJoCo lists no contact for that link: the check that sensing never fires without a
+        Normal forces are read from the constraint solution directly (the first row of an
+        elliptic-cone contact is its normal force), vectorised over the contacts. The third
+        value is False if some link's touch sensor reads above the contact threshold while
+        MuJoCo lists no contact for that link: the check that sensing never fires without a
         contact.
         """
         d = self.d
-        total = 0.0
-        fmax = 0.0
         ncon = d.ncon
         thr = self.cfg.controller.contact_threshold
-        sensing = np.flatnonzero(self.touch > thr)
+        sensing = self.touch > thr
         if ncon == 0:
-            return 0.0, 0.0, sensing.size == 0
-        geom = d.contact.geom[:ncon]
+            return 0.0, 0.0, not sensing.any()
+        con = d.contact
+        geom = con.geom[:ncon]
         rock = self.gm.rock_geom
-        for i in np.flatnonzero((geom[:, 0] == rock) | (geom[:, 1] == rock)):
-            mujoco.mj_contactForce(self.m, d, int(i), self._f6)
-            fn = abs(self._f6[0])
-            total += fn
-            fmax = max(fmax, fn)
+        sel = (geom[:, 0] == rock) | (geom[:, 1] == rock)
+        total = fmax = 0.0
+        if sel.any():
+            adr = con.efc_address[:ncon][sel]
+            adr = adr[adr >= 0]
+            if adr.size:
+                fn = np.abs(d.efc_force[adr])
+                total = float(fn.sum())
+                fmax = float(fn.max())
         ok = True
-        if sensing.size:
-            touched = set(int(g) for g in geom.ravel())
-            link_geoms = self.gm.link_geoms.ravel()
-            ok = all(int(link_geoms[j]) in touched for j in sensing)
+        if sensing.any():
+            seen = self._geom_seen
+            seen[:] = False
+            seen[geom.ravel()] = True
+            ok = bool(seen[self._link_geoms_flat[sensing]].all())
         return total, fmax, ok
 
     # ---------------------------------------------------------------- state machine
@@ -353,6 +365,11 @@ class CaptureController:
                 self._enter(State.FAILED)
         elif self.state == State.CLOSE:
             if d.time - self.t_state >= c.close_time or (self.mode == HOLD).all():
+                # Lock every running drive where its joint IS (not at its servo set-point, which
+                # leads the joint by the tracking error: locking there would press the link
+                # into the rock with the unbounded lock force).
+                running = self.mode != HOLD
+                self.setpoint[running] = self.q[running]
                 self.mode[:] = HOLD
                 self.stall_limit[:] = self.cfg.drive.stall_torque
                 self.t_hold = d.time
@@ -408,12 +425,17 @@ class CaptureController:
         lg.r_rel.append(r_rel)
         lg.rate_rel.append(rate)
         lg.speed_rel.append(speed)
-        # How far the arms reach beyond the rock's far side along the approach axis [m].
-        r_bus = d.xmat[self.gm.bus_body].reshape(3, 3)
-        lb = self.gm.link_bodies.ravel()
-        ends = d.xpos[lb] + self.cfg.arms.link_length * d.xmat[lb].reshape(-1, 3, 3)[:, :, 0]
-        tips = (ends - d.xpos[self.gm.bus_body]) @ r_bus
-        lg.sweep_beyond.append(float(tips[:, 2].max() - (r_rel[2] + self.gm.rock.z_extent)))
+        lg.v_rock.append(d.qvel[self.gm.rock_dof : self.gm.rock_dof + 3].copy())
+        # How far the arms reach beyond the rock's far side along the approach axis [m]
+        # (only of interest while deploying; NaN otherwise, which saves the work).
+        if self.state == State.DEPLOY:
+            r_bus = d.xmat[self.gm.bus_body].reshape(3, 3)
+            lb = self._link_bodies_flat
+            ends = d.xpos[lb] + self.cfg.arms.link_length * d.xmat[lb][:, 0::3]
+            tips = (ends - d.xpos[self.gm.bus_body]) @ r_bus
+            lg.sweep_beyond.append(float(tips[:, 2].max() - (r_rel[2] + self.gm.rock.z_extent)))
+        else:
+            lg.sweep_beyond.append(math.nan)
         if self._tick % self.record_every == 0:
             lg.qpos.append(d.qpos.copy())
             lg.qpos_t.append(d.time)

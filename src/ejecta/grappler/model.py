@@ -41,10 +41,23 @@ from ejecta.constants import BENNU
 from ejecta.grappler.config import GrappleScenario
 from ejecta.seeding import case_rng
 
-#: Reflected inertia of each worm drive's rotor at the joint [kg m^2]: N^2 I_rotor for a worm
-#: stage of ratio N ~ 100 on a ~1e-8 kg m^2 micro-motor rotor. It also keeps the explicit
-#: position loop of the servo stable on the light links.
+#: Default reflected inertia of a worm drive's rotor at the joint [kg m^2] (``drive.armature``).
 DRIVE_ARMATURE = 1.0e-4
+
+#: Timestep rule (see :func:`geometric_timestep`): the fastest surface may move at most this
+#: fraction of the smallest contact feature (link radius, rock radius) per step.
+STEP_FEATURE_FRACTION = 0.5
+
+#: Contact time constant rule (see :func:`contact_timeconst`): 4 ms (the padded 2.5 cm links'
+#: value, ~ a soft pad's impact time) at a 3 mm smallest feature, scaled with sqrt(feature).
+CONTACT_TC_REF = 0.004
+CONTACT_FEATURE_REF = 0.003
+
+#: Timestep rule: bound on kp h^2 / I of the explicit drive position loop.
+SERVO_STABILITY = 0.1
+
+#: Upper bound of the timestep [s].
+MAX_TIMESTEP = 0.002
 
 #: Margin of the touch site around the link capsule [m]: contact points lie on the surface, so
 #: the sensing volume must enclose it.
@@ -59,12 +72,73 @@ def drive_gains(scenario: GrappleScenario) -> tuple[float, float]:
     """Position-servo gains of each worm drive while its motor runs: (kp [N m/rad], kv [N m s/rad]).
 
     ``kp`` reaches the stall torque at a tracking error of 0.02 rad; ``kv`` damps the joint
-    critically on the drive's reflected inertia. With :data:`DRIVE_ARMATURE` the explicit
-    position loop is far inside its stability limit (kp h^2 / I ~ 0.1 at h = 2 ms).
+    critically on the drive's reflected inertia ``drive.armature``. The timestep rule keeps the
+    explicit position loop inside kp h^2 / I <= :data:`SERVO_STABILITY`.
     """
     kp = scenario.drive.stall_torque / 0.02
-    kv = 2.0 * math.sqrt(kp * DRIVE_ARMATURE)
+    kv = 2.0 * math.sqrt(kp * scenario.drive.armature)
     return kp, kv
+
+
+def geometric_timestep(scenario: GrappleScenario) -> float:
+    """MuJoCo timestep derived from the geometry and the speeds [s].
+
+    Rule (stated in the issue's closing note): the largest step ``h`` that satisfies
+
+    * contact resolution - the fastest surface speed ``v_max`` (drive speed times the arm's
+      reach from its joint 0, plus the rock's rim speed ``spin * r`` and its closing and lateral
+      speeds) moves at most :data:`STEP_FEATURE_FRACTION` of the smallest contact feature
+      (link radius, rock radius) per step: ``h <= 0.5 * min(w/2, D/2) / v_max``;
+    * drive stability - ``kp h^2 / armature <= 0.1`` for the explicit position loop;
+    * contact resolution in time - ``h <= tc / 2`` with ``tc`` from :func:`contact_timeconst`
+      (MuJoCo's documented minimum: a time constant of at least two steps);
+    * ``h <= 2 ms``;
+
+    rounded down so that the control period ``controller.control_dt`` is a whole number of
+    steps. ``sim.timestep`` overrides the step but never the contact parameters: the
+    convergence test halves the step, not the physics.
+    """
+    sc = scenario
+    arms = sc.arms
+    rock = sc.rock
+    reach = arms.n_links * arms.link_length
+    v_max = (
+        sc.drive.speed * reach
+        + rock.spin * 0.5 * rock.diameter
+        + abs(rock.rel_speed)
+        + rock.lateral_speed
+        + 1e-6
+    )
+    feature = _smallest_feature(sc)
+    h_contact = STEP_FEATURE_FRACTION * feature / v_max
+    kp, _ = drive_gains(sc)
+    h_servo = math.sqrt(SERVO_STABILITY * sc.drive.armature / kp)
+    h = min(MAX_TIMESTEP, h_contact, h_servo, 0.5 * contact_timeconst(sc))
+    n = math.ceil(sc.controller.control_dt / h - 1e-9)
+    return sc.controller.control_dt / n
+
+
+def _smallest_feature(sc: GrappleScenario) -> float:
+    return min(0.5 * sc.arms.link_width, 0.5 * sc.rock.diameter)
+
+
+def contact_timeconst(scenario: GrappleScenario) -> float:
+    """Contact and joint-lock ``solref`` time constant [s], from the geometry.
+
+    MuJoCo's soft contact settles a penetration ``~ a tc^2`` under an acceleration ``a``; to keep
+    the penetration the same fraction of the smallest contact feature ``f`` (link radius or rock
+    radius) at every scale, ``tc = 4 ms * sqrt(f / 3 mm)`` (4 ms is the value of the 2.5 cm-link
+    design with its 3 mm link radius, about the impact time of a padded link). Critical damping
+    (damping ratio 1).
+    """
+    return CONTACT_TC_REF * math.sqrt(_smallest_feature(scenario) / CONTACT_FEATURE_REF)
+
+
+def sim_timestep(scenario: GrappleScenario) -> float:
+    """The step the model runs at [s]: ``sim.timestep`` if given, else the geometric one."""
+    if scenario.sim.timestep is not None:
+        return float(scenario.sim.timestep)
+    return geometric_timestep(scenario)
 
 
 @dataclass
@@ -158,9 +232,12 @@ def rock_geometry(scenario: GrappleScenario) -> RockGeometry:
             # Centroid of the solid hull, so the mesh frame sits at the centre of mass.
             c = np.zeros(3)
             vol = 0.0
-            for simplex in hull.simplices:
-                a, b, d = pts[simplex]
-                v6 = abs(float(np.dot(a, np.cross(b, d))))
+            # (one vectorised cross product; the same per-simplex arithmetic and summation
+            # order as a plain loop, so the seeded rocks are bit-identical to it)
+            tri = pts[hull.simplices]
+            crosses = np.cross(tri[:, 1], tri[:, 2])
+            for a, b, d, bxd in zip(tri[:, 0], tri[:, 1], tri[:, 2], crosses, strict=True):
+                v6 = abs(float(np.dot(a, bxd)))
                 vol += v6
                 c += v6 * (a + b + d) / 4.0
             pts -= c / vol
@@ -198,7 +275,7 @@ def _arm_xml(scenario: GrappleScenario, i_arm: int) -> str:
         inner = indent * (k + 2)
         lines.append(
             f'{inner}<joint name="j_{name}" type="hinge" axis="0 -1 0" limited="true" '
-            f'range="{lo:.9g} {hi:.9g}" armature="{DRIVE_ARMATURE:.9g}" '
+            f'range="{lo:.9g} {hi:.9g}" armature="{scenario.drive.armature:.9g}" '
             f'damping="0"/>'
         )
         lines.append(
@@ -268,6 +345,8 @@ def build_mjcf(scenario: GrappleScenario, rock: RockGeometry | None = None) -> s
     eqs = []
     sensors = []
     kp, kv = drive_gains(sc)
+    h = sim_timestep(sc)
+    tc = contact_timeconst(sc)
     for i in range(arms.n_arms):
         for k in range(arms.n_links):
             name = f"a{i}l{k}"
@@ -280,16 +359,16 @@ def build_mjcf(scenario: GrappleScenario, rock: RockGeometry | None = None) -> s
             # Motor off: the self-locking worm, a hard joint lock (time constant two steps).
             eqs.append(
                 f'    <joint name="lock_{name}" joint1="j_{name}" polycoef="0 0 0 0 0" '
-                f'solref="{2 * sc.sim.timestep:.9g} 1" solimp="0.999 0.9999 0.001 0.5 2"/>'
+                f'solref="{tc:.9g} 1" solimp="0.999 0.9999 0.001 0.5 2"/>'
             )
             sensors.append(f'    <touch name="t_{name}" site="s_{name}"/>')
     return f"""<mujoco model="ejecta_grappler">
   <compiler angle="radian" autolimits="true" inertiafromgeom="true"/>
-  <option timestep="{sc.sim.timestep:.9g}" gravity="{gravity}" integrator="implicitfast"
+  <option timestep="{h:.9g}" gravity="{gravity}" integrator="implicitfast"
           cone="elliptic" impratio="1"/>
   <default>
     <geom contype="1" conaffinity="1" condim="4" friction="{mu:.9g} 0.002 0.0001"
-          solref="0.004 1" solimp="0.95 0.99 0.001"/>
+          solref="{tc:.9g} 1" solimp="0.95 0.99 0.001"/>
   </default>
   <asset>
 {asset}  </asset>

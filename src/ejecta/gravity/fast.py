@@ -1,38 +1,45 @@
-"""Fast field model for Monte Carlo: a precomputed cubic B-spline potential grid near the body,
-blended into spherical harmonics further out. Cached on disk.
+"""Fast field model for Monte Carlo: a precomputed cubic B-spline grid near the body plus a local
+near-surface correction from the closed-form terms of the nearby facets, blended into spherical
+harmonics further out. Cached on disk.
 
-Construction (see :mod:`ejecta.core.field_grid` for the evaluation):
+Construction (see :mod:`ejecta.core.field_grid` and :mod:`ejecta.core.near_surface` for the
+evaluation):
 
 1. A cubic grid of spacing ``h`` covers the sphere ``r <= r_out`` plus a stencil margin.
-2. Node values of the potential: the exact polyhedron (Werner & Scheeres 1997) at nodes outside
-   the body with ``r < poly_radius``; the spherical-harmonic series (degree ``node_degree``) at
-   nodes beyond it (all outside the Brillouin sphere, where the series converges).
-3. Nodes *inside* the body within ``band`` of the surface hold the analytic continuation of the
-   exterior potential rather than the interior one: crossing facet k inward only changes the
-   branch of its solid angle w_k by 4 pi, so the exterior formula continued through facet k is
-   ``U_in + 2 pi G rho d_k^2`` (d_k the distance to facet k's plane); the grid uses
-   ``U_in + 2 pi G rho d^2`` with d the distance to the surface (the nearest facet), which is
-   continuous. This removes the kink of the field at the surface (its Laplacian jumps from 0 to
-   -4 pi G rho there) that would otherwise spoil the interpolation just outside. For a sphere it
-   matches the true continuation GM/r to second order in depth.
+2. Node values of the potential: the exact polyhedron (Werner & Scheeres 1997), interior value
+   inside the body, at nodes with ``r < poly_radius``; the spherical-harmonic series (degree
+   ``node_degree``) at nodes beyond it (all outside the Brillouin sphere).
+3. Near-surface correction (default, ``near_field=True``): the polyhedron potential is the sum
+   of one closed-form term U_f per facet, and all the non-smoothness of U at the surface (the
+   kink where the Laplacian jumps from 0 to -4 pi G rho, the facet-edge logarithms) lies in the
+   terms of the facets there. Each node holds the smooth remainder ``U - C`` with
+   ``C = sum_f W_f (U_f - P_f)``: W_f a C^2 window around the facet (1 within the plateau,
+   0 beyond ``b_f``), P_f a smooth proxy of U_f (its single layer on 3 quadrature points with
+   the kernel 1/s smoothed over a blob of radius ``near_kappa * h``, equal to U_f's far field to
+   quadrupole order). The evaluation adds C back from the listed facets of the point's cell: no
+   sum over the whole mesh, no exact-polyhedron shell, and the field is the polyhedron's on both
+   sides of the surface (the same mesh the inside test and the impact events use). Method:
+   singularity subtraction with local closed-form near-field terms, as in the precorrected-FFT
+   method (Phillips & White 1997, IEEE TCAD 16:1059) with partition-of-unity windows (Ying,
+   Biros & Zorin 2006, J. Comput. Phys. 219:247), applied to the closed-form polyhedron terms.
+   Without it (``near_field=False``, the version-1 field), nodes inside the body within
+   ``band`` of the surface hold the analytic continuation of the exterior potential
+   ``U_in + 2 pi G rho d^2`` (d the distance to the surface), which removes the kink; the grid
+   error at the surface is then 4.2e-3.
 4. Cubic B-spline prefilter (scipy.ndimage.spline_filter) gives the coefficients.
-
-Inside the body the model returns the smooth continuation of the *exterior* field, not the
-interior field: check :meth:`ejecta.body.Body.is_inside` (or use impact detection) and use the
-"polyhedron" model if the interior field is wanted.
-
-5. Within ``exact_below`` of the surface (default 1.25 h) the exact polyhedron is evaluated,
-   handed over smoothly to the grid (see :mod:`ejecta.core.field_grid`).
+5. Optionally (``exact_below > 0``, for validation) the exact polyhedron is evaluated within
+   ``exact_below`` of the surface, handed over smoothly to the grid field.
 
 Measured error against the exact polyhedron (max relative acceleration error, default options,
-benchmarks/bench_gravity.py; v20 shape, h = 7.16 m): 0 below 4.5 m altitude (exact), <= 4.4e-4
-at 10 m, 8e-5 at 20 m, <= 1.5e-4 in the grid/harmonics blend (1.35-1.45 R_B), <= 1e-5 from
-1.45 to 10 R_B. With ``exact_below=0`` (grid everywhere) the error is 4.2e-3 at the surface
-(median 8e-4), 1.6e-3 at 4 m and below 1e-3 above ~8 m, and a point near the surface costs
-0.5-0.7 us instead of the exact sum's 140 us (built-in shape, 2,048 facets) or 800 us (v20,
-12,288 facets; one thread): population runs, whose particles spend much of their flight near
-the surface, use it (``ejecta.environment.DynamicsConfig.fast_exact_below_m``). Tests:
-tests/gravity/test_gravity_fast.py; figures: :mod:`ejecta.plotting.gravity`.
+h = R_B / 40, ``benchmarks/bench_near_surface.py``, 500 seeded points per altitude): built-in
+shape (2,048 facets, h = 7.06 m): <= 4.0e-4 from 2 m below the surface to 10 m above it,
+<= 1.6e-4 at 20 m, <= 1.2e-5 from 1 to 10 R_B; v20 shape (12,288 facets, h = 7.16 m, 150
+points per altitude): <= 3.9e-4 from the surface to 10 m, 1.5e-4 at 20 m, <= 7e-6 from 1 to
+10 R_B. Cost (one core, shared machine, per CPU-second): near the surface 1.6e5 (built-in) and
+6e4 (v20) accelerations/s, against 1.1e6 for the uncorrected grid and 1.1e4 / 2e3 for the
+exact polyhedron; beyond the windows (~40 m) the same as the uncorrected grid. Build: 65 s of
+CPU (built-in), 300 s (v20). Tests: tests/gravity/test_gravity_near_surface.py,
+test_gravity_fast.py.
 """
 
 from __future__ import annotations
@@ -51,13 +58,20 @@ import numpy as np
 from ejecta.constants import G
 from ejecta.core import field_grid as _k
 from ejecta.core import harmonics as _h
+from ejecta.core import near_surface as _ns
 from ejecta.gravity.base import GravityModel, as_points, register_gravity_model
 from ejecta.gravity.polyhedron import polyhedron_kernel_data
 from ejecta.kernel_binding import cache_lock, cache_root
 from ejecta.shape import Shape
 
 #: Bump when the precomputation changes, so stale caches are ignored.
-CACHE_VERSION = 1
+CACHE_VERSION = 2
+
+#: Default near-surface correction (multiples of the spacing h): blob radius kappa h of the smooth
+#: facet proxies; window plateau to the blobs' reach, then a smooth fall to zero over beta h
+#: (:mod:`ejecta.core.near_surface`).
+NEAR_KAPPA = 3.5
+NEAR_BETA = 1.0
 
 #: Near-surface cells list the facets within this many grid spacings (the largest exact_below).
 EXACT_REACH = 2.0
@@ -74,7 +88,9 @@ def cache_key(shape: Shape, density: float, options: dict[str, Any]) -> str:
     ``tol`` and ``exact_below`` only affect evaluation and are left out.
     """
     opts = {k: v for k, v in options.items() if k not in ("tol", "exact_below")}
-    payload = {"mesh": shape.mesh_hash(), "density": float(density), "v": CACHE_VERSION, **opts}
+    # Without the near-surface correction the build is that of version 1 (same key, same file).
+    version = CACHE_VERSION if "near_field" in opts else 1
+    payload = {"mesh": shape.mesh_hash(), "density": float(density), "v": version, **opts}
     return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:24]
 
 
@@ -105,15 +121,23 @@ class FastGravity(GravityModel):
     exact_below : float
         Distance [m]: points closer than this to the surface (inside or out) are evaluated with
         the exact polyhedron (slower there; near-surface cells carry facet lists so the test is
-        exact). At most ``2 * spacing``; default ``1.25 * spacing`` (9 m for Bennu), above which
-        the grid error is below 1e-3 on both the default and the v20 shape (see
-        benchmarks/bench_gravity.py); 0 puts the grid everywhere. Evaluation-only: changing it
-        does not rebuild the cache.
+        exact). At most ``2 * spacing``. Default 0 with ``near_field`` (the corrected grid is
+        below 1e-3 everywhere; the exact shell is a validation option), else ``1.25 * spacing``.
+        Evaluation-only: changing it does not rebuild the cache.
     use_cache : bool
         Read/write the precomputed grid under :func:`cache_dir` (default True). The key is a
         hash of the mesh, density and all options.
     progress : callable, optional
         ``progress(done, total)`` during the polyhedron node evaluations.
+    near_field : bool
+        Near-surface facet correction (default True; False gives the version-1 field).
+    near_kappa : float
+        Blob radius of the facet proxies in grid spacings (default 3.5; the remainder's
+        interpolation error falls roughly as near_kappa^-3.5, the cost grows as its square).
+    near_beta : float
+        Width of the windows' fall in grid spacings (default 1.0).
+    cache_only : bool
+        Raise FileNotFoundError instead of building when the cache file is missing.
     """
 
     name = "fast"
@@ -133,6 +157,10 @@ class FastGravity(GravityModel):
         exact_below: float | None = None,
         use_cache: bool = True,
         progress: Callable[[int, int], None] | None = None,
+        near_field: bool = True,
+        near_kappa: float = NEAR_KAPPA,
+        near_beta: float = NEAR_BETA,
+        cache_only: bool = False,
     ) -> None:
         rho = shape.density if density is None else float(density)
         if not (math.isfinite(rho) and rho > 0):
@@ -153,8 +181,14 @@ class FastGravity(GravityModel):
                 raise ValueError(f"{nm} must be an int in [2, 60], got {d!r}")
         if not (0 < tol <= 0.1):
             raise ValueError(f"tol must lie in (0, 0.1], got {tol!r}")
+        if not isinstance(near_field, bool):
+            raise ValueError(f"near_field must be a bool, got {near_field!r}")
+        if not (math.isfinite(near_kappa) and 1.0 <= near_kappa <= 6.0):
+            raise ValueError(f"near_kappa must lie in [1, 6], got {near_kappa!r}")
+        if not (math.isfinite(near_beta) and 0.5 <= near_beta <= 6.0):
+            raise ValueError(f"near_beta must lie in [0.5, 6], got {near_beta!r}")
         if exact_below is None:
-            exact_below = 1.25 * h
+            exact_below = 0.0 if near_field else 1.25 * h
         if not (math.isfinite(exact_below) and 0.0 <= exact_below <= EXACT_REACH * h):
             raise ValueError(
                 f"exact_below must lie in [0, {EXACT_REACH * h:.3g}] m ({EXACT_REACH:g} x spacing),"
@@ -175,6 +209,19 @@ class FastGravity(GravityModel):
             "exact_below": float(exact_below),
             "exact_reach": EXACT_REACH * h,
         }
+        self._ns_geom = None
+        if near_field:
+            self.options["near_field"] = {"kappa": float(near_kappa), "beta": float(near_beta)}
+            self._ns_geom = self._near_geometry()
+            # The correction must vanish where the harmonics take over (r >= r_out).
+            reach = float(np.sqrt(self._ns_geom[2].max()))
+            room = r_out * rb - float(np.linalg.norm(self._ns_geom[0], axis=1).max())
+            if reach >= room:
+                raise ValueError(
+                    f"the near-surface windows reach {reach:.3g} m from a facet, beyond r_out"
+                    f" ({room:.3g} m); lower near_kappa / near_beta or the spacing, or raise"
+                    " r_out"
+                )
         self.cache_path = cache_dir() / f"fast_gravity_{cache_key(shape, rho, self.options)}.npz"
         self.precompute_seconds = 0.0
         #: CPU time of the build, all threads [s] (wall time is inflated on a shared machine).
@@ -182,17 +229,21 @@ class FastGravity(GravityModel):
         self.from_cache = False
         self.node_counts: dict[str, int] = {}
         rref = shape.radius_vol_eq
+        if cache_only and not self.cache_path.is_file():
+            raise FileNotFoundError(f"no cached fast field at {self.cache_path}")
         if use_cache:
             # One build per machine: processes that need the same field at once (Dask workers,
             # test workers) wait for the first to write it, then load it.
             with cache_lock(self.cache_path.name):
                 if self.cache_path.is_file():
-                    coef, lo, cc, ss, csr = self._load()
+                    coef, lo, cc, ss, csr, nsl = self._load()
+                elif cache_only:
+                    raise FileNotFoundError(f"no cached fast field at {self.cache_path}")
                 else:
-                    coef, lo, cc, ss, csr = self._build(progress)
-                    self._save(coef, lo, cc, ss, csr)
+                    coef, lo, cc, ss, csr, nsl = self._build(progress)
+                    self._save(coef, lo, cc, ss, csr, nsl)
         else:
-            coef, lo, cc, ss, csr = self._build(progress)
+            coef, lo, cc, ss, csr, nsl = self._build(progress)
         self.r_in = r_in * rb
         self.r_out = r_out * rb
         self.kernel = _k.accel_into
@@ -215,6 +266,7 @@ class FastGravity(GravityModel):
             self._cell_lower_bounds(csr, lo),
             float(exact_below) ** 2,
             *polyhedron_kernel_data(shape, rho),
+            *self._near_data(nsl),
         )
 
     def _load(self) -> tuple:
@@ -224,7 +276,8 @@ class FastGravity(GravityModel):
         if "cpu_seconds" in z.files:
             self.precompute_cpu_seconds = float(z["cpu_seconds"])
         csr = (z["cell_ptr"], z["cell_start"], z["cell_facets"])
-        return z["coef"], z["lo"], z["C"], z["S"], csr
+        nsl = (z["ns_ptr"], z["ns_start"], z["ns_facets"]) if "ns_ptr" in z.files else None
+        return z["coef"], z["lo"], z["C"], z["S"], csr, nsl
 
     def _build(self, progress: Callable[[int, int], None] | None) -> tuple:
         t0 = time.perf_counter()
@@ -235,12 +288,22 @@ class FastGravity(GravityModel):
         return out
 
     def _save(
-        self, coef: np.ndarray, lo: np.ndarray, cc: np.ndarray, ss: np.ndarray, csr: tuple
+        self,
+        coef: np.ndarray,
+        lo: np.ndarray,
+        cc: np.ndarray,
+        ss: np.ndarray,
+        csr: tuple,
+        nsl: tuple | None,
     ) -> None:
         self.cache_path.parent.mkdir(parents=True, exist_ok=True)
         tmp = self.cache_path.with_suffix(f".tmp{os.getpid()}.npz")
+        extra = {}
+        if nsl is not None:
+            extra = {"ns_ptr": nsl[0], "ns_start": nsl[1], "ns_facets": nsl[2]}
         np.savez(
             tmp,
+            **extra,
             coef=coef,
             lo=lo,
             C=cc,
@@ -252,6 +315,135 @@ class FastGravity(GravityModel):
             cpu_seconds=self.precompute_cpu_seconds,
         )
         os.replace(tmp, self.cache_path)
+
+    # -- near-surface correction (ejecta.core.near_surface) --------------------------------------
+
+    def _near_geometry(self) -> tuple:
+        """(centroids (F,3), a^2 (F,), b^2 (F,), edge normals (F,3,3), edge lengths (F,3),
+        quadrature points (F,3,3), areas (F,), 1 / blob radius)."""
+        sh, h = self.shape, self.spacing
+        nf = self.options["near_field"]
+        cent, circ, emn, elen, quad, area = _ns.facet_geometry(
+            np.ascontiguousarray(sh.vertices, dtype=np.float64),
+            np.ascontiguousarray(sh.faces, dtype=np.int64),
+            np.ascontiguousarray(sh.facet_normals, dtype=np.float64),
+        )
+        rk = nf["kappa"] * h
+        qmax = np.linalg.norm(quad - cent[:, None, :], axis=2).max(axis=1)
+        # Plateau: every blob and the facet itself (plus h / 2) lie inside it.
+        a = np.maximum(qmax + rk, circ + 0.5 * h)
+        b = a + nf["beta"] * h
+        return cent, a * a, b * b, emn, elen, quad, area, 1.0 / rk
+
+    def _near_data(self, nsl: tuple | None) -> tuple:
+        """The eleven near-surface kernel-data items (unused placeholders without it)."""
+        if nsl is None or self._ns_geom is None:
+            z3 = np.zeros((1, 3))
+            return (
+                np.full((1, 1, 1), -1, dtype=np.int64),
+                np.zeros(1, dtype=np.int64),
+                np.zeros(0, dtype=np.int32),
+                z3,
+                np.zeros(1),
+                np.ones(1),
+                np.zeros((1, 3, 3)),
+                z3.copy(),
+                np.zeros((1, 3, 3)),
+                np.zeros(1),
+                1.0,
+            )
+        cent, a2, b2, emn, elen, quad, area, inv_rk = self._ns_geom
+        return (
+            np.ascontiguousarray(nsl[0], dtype=np.int64),
+            np.ascontiguousarray(nsl[1], dtype=np.int64),
+            np.ascontiguousarray(nsl[2], dtype=np.int32),
+            cent,
+            np.ascontiguousarray(a2),
+            np.ascontiguousarray(b2),
+            emn,
+            elen,
+            quad,
+            area,
+            float(inv_rk),
+        )
+
+    def _near_lists(self, pts: np.ndarray, pad: float, tree: Any) -> tuple[np.ndarray, np.ndarray]:
+        """For points (N,3), the facets whose window reaches within ``pad`` [m] of them (CSR:
+        ``start`` (N+1,) int64, ``facets`` (K,) int32)."""
+        cent, b2 = self._ns_geom[0], self._ns_geom[2]
+        b = np.sqrt(b2)
+        lists = tree.query_ball_point(pts, r=float(b.max()) + pad)
+        counts = np.array([len(c) for c in lists], dtype=np.int64)
+        owner = np.repeat(np.arange(len(pts)), counts)
+        cand = np.concatenate([np.asarray(c, dtype=np.int64) for c in lists if c] or [[]])
+        cand = cand.astype(np.int64)
+        dist = np.linalg.norm(pts[owner] - cent[cand], axis=1)
+        keep = dist < b[cand] + pad
+        owner, cand = owner[keep], cand[keep]
+        cnt = np.bincount(owner, minlength=len(pts))
+        start = np.concatenate([[0], np.cumsum(cnt)]).astype(np.int64)
+        return start, cand.astype(np.int32)
+
+    def _near_cells(self, n: int, lo: np.ndarray) -> tuple:
+        """Per-cell lists of the facets whose window reaches some point of the cell (CSR)."""
+        from scipy.spatial import cKDTree
+
+        cent, b2 = self._ns_geom[0], self._ns_geom[2]
+        h = self.spacing
+        half_diag = 0.5 * math.sqrt(3.0) * h
+        tree = cKDTree(cent)
+        ax = lo[0] + h * (np.arange(n - 1) + 0.5)
+        cx, cy, cz = np.meshgrid(ax, ax, ax, indexing="ij")
+        centres = np.stack([cx.ravel(), cy.ravel(), cz.ravel()], axis=1)
+        rc = np.linalg.norm(centres, axis=1)
+        reach = float(np.sqrt(b2.max())) + half_diag
+        maybe = np.flatnonzero(rc < self.shape.max_radius + reach)
+        start, facets = self._near_lists(centres[maybe], half_diag, tree)
+        cnt = np.diff(start)
+        has = cnt > 0
+        cells = maybe[has]
+        ptr = np.full((n - 1) ** 3, -1, dtype=np.int64)
+        ptr[cells] = np.arange(len(cells))
+        start = np.concatenate([[0], np.cumsum(cnt[has])]).astype(np.int64)
+        self.node_counts["near_cells"] = len(cells)
+        self.node_counts["near_list_mean"] = float(cnt[has].mean()) if len(cells) else 0.0
+        return ptr.reshape(n - 1, n - 1, n - 1), start, facets
+
+    def _near_correction_nodes(self, pts: np.ndarray) -> np.ndarray:
+        """The correction C [m^2/s^2] at points (N,3) (0 where no window reaches)."""
+        from scipy.spatial import cKDTree
+
+        cent, a2, b2, emn, elen, quad, area, inv_rk = self._ns_geom
+        sh = self.shape
+        out = np.zeros(len(pts))
+        r = np.linalg.norm(pts, axis=1)
+        idx = np.flatnonzero(r < sh.max_radius + float(np.sqrt(b2.max())))
+        if len(idx) == 0:
+            return out
+        q = np.ascontiguousarray(pts[idx])
+        start, facets = self._near_lists(q, 0.0, cKDTree(cent))
+        u = np.empty(len(idx))
+        pd = polyhedron_kernel_data(sh, self.density)
+        _ns.correction_nodes(
+            q,
+            start,
+            facets,
+            pd[0],
+            pd[1],
+            pd[2],
+            pd[3],
+            cent,
+            a2,
+            b2,
+            emn,
+            elen,
+            quad,
+            area,
+            inv_rk,
+            u,
+        )
+        out[idx] = u
+        return out
 
     def _cell_lower_bounds(self, csr: tuple, lo: np.ndarray) -> np.ndarray:
         """Per listed cell, a lower bound of its distance to the surface [m] (cheap skip test)."""
@@ -276,7 +468,7 @@ class FastGravity(GravityModel):
 
     def _precompute(
         self, progress: Callable[[int, int], None] | None
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, tuple]:
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, tuple, tuple | None]:
         from scipy.ndimage import label, spline_filter
         from scipy.spatial import cKDTree
 
@@ -338,7 +530,7 @@ class FastGravity(GravityModel):
         inside[idx] = omega > 2.0 * np.pi
         inside |= deep
         # Continuation of the exterior potential at near interior nodes (see module docstring).
-        cidx = np.flatnonzero(inside)
+        cidx = np.flatnonzero(inside) if self._ns_geom is None else np.zeros(0, dtype=np.int64)
         if len(cidx):
             sel = np.searchsorted(np.flatnonzero(cand_mask), cidx)
             dd = dist[sel].min(axis=1)
@@ -358,6 +550,11 @@ class FastGravity(GravityModel):
             "continued": len(cidx),
             "total": n**3,
         }
+        nsl = None
+        if self._ns_geom is not None:
+            # Smooth remainder U - C on the grid; C is added back at evaluation.
+            u -= self._near_correction_nodes(pts)
+            nsl = self._near_cells(n, lo)
         coef = spline_filter(ug, order=3, mode="mirror")
         csr = (
             self._exact_cells(n, lo, tree)
@@ -368,7 +565,7 @@ class FastGravity(GravityModel):
                 np.zeros(0, dtype=np.int64),
             )
         )
-        return coef, lo, cc, ss, csr
+        return coef, lo, cc, ss, csr, nsl
 
     def _exact_cells(self, n: int, lo: np.ndarray, tree: Any) -> tuple:
         """Per-cell lists of the facets within exact_below of some point of the cell (CSR)."""
@@ -414,7 +611,8 @@ class FastGravity(GravityModel):
     def acceleration(self, points: np.ndarray) -> np.ndarray:
         """Accelerations (N, 3) [m/s^2] at (N, 3) body-fixed points [m].
 
-        Inside the body this is the continued exterior field (see the module docstring).
+        Inside the body this is the interior field with ``near_field`` (the default), the
+        continued exterior field without it (see the module docstring).
         """
         return self.acceleration_potential(points)[0]
 

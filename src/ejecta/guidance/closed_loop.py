@@ -24,13 +24,33 @@ from ejecta.seeding import case_rng
 Planner = Callable[[np.ndarray, np.ndarray, float], np.ndarray]
 
 
-def lambert_planner(mu: float) -> Planner:
-    """Exact guidance: the zero-revolution prograde Lambert solution's v1."""
+def lambert_planner(mu: float, prograde: bool = True) -> Planner:
+    """Exact guidance: the zero-revolution Lambert solution's v1 (prograde branch by default;
+    ``prograde=False`` flies the retrograde one, e.g. from a polar orbit)."""
 
     def plan(r: np.ndarray, r_target: np.ndarray, tof: float) -> np.ndarray:
-        return solve(mu, r, r_target, tof)[0]
+        return solve(mu, r, r_target, tof, prograde=prograde)[0]
 
     return plan
+
+
+def propagate_two_body(
+    mu: float, r: np.ndarray, v: np.ndarray, dt: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Two-body (Kepler) coast of ``(r, v)`` [m, m/s] by ``dt`` [s] about a point mass ``mu``
+    [m^3/s^2]: the coast model of :func:`simulate_intercept`, public for other rooms."""
+    return propagate_kepler(mu, np.asarray(r, float), np.asarray(v, float), float(dt))
+
+
+def replan_epochs(
+    t0: float, t_final: float, replan_dt: float = 1250.0, min_tof: float = 1000.0
+) -> np.ndarray:
+    """Re-plan epochs [s] of :func:`simulate_intercept`'s loop, started at ``t0`` instead of 0:
+    ``t0 + k replan_dt`` while at least ``min_tof`` remains before ``t_final``."""
+    if replan_dt <= 0:
+        raise ValueError(f"replan_dt must be > 0 s, got {replan_dt}")
+    ks = np.arange(float(t0), float(t_final), float(replan_dt))
+    return ks[float(t_final) - ks >= min_tof]
 
 
 def surrogate_planner(model: Any) -> Planner:

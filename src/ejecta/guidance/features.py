@@ -32,6 +32,8 @@ from typing import Any
 
 import numpy as np
 
+from ejecta.config import UnknownNameError
+
 
 @dataclass(frozen=True)
 class Encoded:
@@ -199,5 +201,5 @@ FEATURES: dict[str, Any] = {"raw": RawFeatures(), "plane": PlaneFeatures(), "izz
 def get_features(name: str) -> Any:
     """Feature set by name (``FEATURES``)."""
     if name not in FEATURES:
-        raise KeyError(f"unknown feature set {name!r}; known: {sorted(FEATURES)}")
+        raise UnknownNameError(f"unknown feature set {name!r}; known: {sorted(FEATURES)}")
     return FEATURES[name]

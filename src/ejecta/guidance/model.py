@@ -7,6 +7,7 @@ architecture, domain, training record), so a model file is self-describing.
 from __future__ import annotations
 
 import json
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -148,8 +149,30 @@ class Surrogate:
 
     @classmethod
     def load(cls, path: str | Path) -> Surrogate:
-        """Read a model written by :meth:`save`."""
-        with np.load(Path(path)) as z:
+        """Read a model written by :meth:`save`.
+
+        Raises
+        ------
+        FileNotFoundError
+            If ``path`` does not exist.
+        ValueError
+            If it is not a readable ejecta surrogate (corrupt, truncated or another format).
+        """
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(f"surrogate model file not found: {path}")
+        try:
+            return cls._load(path)
+        except (OSError, EOFError, KeyError, ValueError, zipfile.BadZipFile) as err:
+            if isinstance(err, ValueError) and "not an ejecta Lambert surrogate" in str(err):
+                raise
+            raise ValueError(
+                f"{path} is not a readable ejecta Lambert surrogate (.npz): {err}"
+            ) from None
+
+    @classmethod
+    def _load(cls, path: Path) -> Surrogate:
+        with np.load(path) as z:
             header = json.loads(str(z["header"]))
             if header.get("format") != "ejecta-lambert-surrogate/1":
                 raise ValueError(f"{path} is not an ejecta Lambert surrogate file")

@@ -27,8 +27,14 @@ import pyarrow as pa
 from ejecta.config import ConfigError
 from ejecta.mission.attempt import COLUMNS, run_attempt
 from ejecta.mission.config import MissionScenario, scenario_from_dict
-from ejecta.mission.providers import get_providers
-from ejecta.results import MANIFEST_NAME, read_manifest, write_manifest, write_table
+from ejecta.mission.context import get_context
+from ejecta.results import (
+    MANIFEST_NAME,
+    check_out_dir,
+    read_manifest,
+    write_manifest,
+    write_table,
+)
 
 ATTEMPTS_NAME = "attempts.parquet"
 _INT_COLS = {
@@ -39,7 +45,7 @@ _INT_COLS = {
     "n_lambert_surrogate",
     "n_lambert_exact",
 }
-_STR_COLS = {"failure_reason", "failure_detail", "preset", "particle_fate"}
+_STR_COLS = {"failure_reason", "failure_detail", "preset", "particle_fate", "terminal_model"}
 
 
 def _dtype(col: str) -> pa.DataType:
@@ -119,7 +125,7 @@ def preflight(scenario: MissionScenario) -> dict[str, str]:
         If a named model cannot be built.
     """
     try:
-        prov = get_providers(scenario)
+        prov = get_context(scenario)
     except (ImportError, FileNotFoundError, KeyError, ValueError) as err:
         raise ConfigError(f"scenario cannot be run: {err}") from err
     # one short propagation here compiles (or loads) the integrator and writes numba's cache
@@ -190,12 +196,42 @@ class _Progress:
             self.bar.stop()
 
 
-def _count(out_dir: Path) -> tuple[int, int]:
+def count_attempts(out_dir: str | Path) -> tuple[int, int]:
+    """(attempts written, attempts that returned a sample) in a campaign folder."""
     folder = Path(out_dir) / ATTEMPTS_NAME
     if not folder.is_dir() or not any(folder.glob("part-*.parquet")):
         return 0, 0
     df = pd.read_parquet(folder, columns=["success"])
     return len(df), int(df["success"].sum())
+
+
+def read_campaign_manifest(out_dir: str | Path, option: str = "DIR") -> dict[str, Any]:
+    """The manifest of a campaign folder, or an error that names the file and the problem.
+
+    Raises
+    ------
+    FileNotFoundError
+        If the folder has no manifest.
+    ConfigError
+        If the manifest is unreadable, or belongs to another command ("not a campaign").
+    """
+    path = Path(out_dir) / MANIFEST_NAME
+    if not path.is_file():
+        raise FileNotFoundError(f"{option} {out_dir}: no {MANIFEST_NAME} (not a campaign folder)")
+    try:
+        manifest = read_manifest(out_dir)
+    except (OSError, ValueError) as err:
+        raise ConfigError(
+            f"{option} {out_dir}: {path} is not a readable manifest ({err})"
+        ) from None
+    if not isinstance(manifest, dict) or manifest.get("command") != "mission run":
+        what = manifest.get("command") if isinstance(manifest, dict) else None
+        raise ConfigError(
+            f"{option} {out_dir}: not a campaign (its manifest is from '{what}', not 'mission run')"
+        )
+    if "config" not in manifest:
+        raise ConfigError(f"{option} {out_dir}: {path} has no 'config' entry")
+    return manifest
 
 
 def run_campaign(
@@ -241,10 +277,12 @@ def run_campaign(
     from ejecta.parallel import dask_client
 
     out_dir = Path(out_dir)
+    if scheduler is None and workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {workers}")
     if resume:
         if not (out_dir / MANIFEST_NAME).is_file():
             raise ConfigError(f"--resume: no {MANIFEST_NAME} in {out_dir}")
-        stored = scenario_from_dict(read_manifest(out_dir)["config"])
+        stored = scenario_from_dict(read_campaign_manifest(out_dir, option="--resume")["config"])
         if scenario is not None and scenario.model_dump() != stored.model_dump():
             raise ConfigError(f"--resume: the scenario differs from the one in {out_dir}")
         scenario = stored
@@ -254,7 +292,13 @@ def run_campaign(
         raise ConfigError(
             f"{out_dir} already holds a campaign; use --resume {out_dir} or a new --out"
         )
+    else:
+        check_out_dir(out_dir, command)
     sources = preflight(scenario)
+    if scheduler is not None and not resume:
+        from ejecta.parallel import connect
+
+        connect(scheduler).close()  # an unreachable scheduler fails before the folder exists
     camp = scenario.campaign
     n_batches = -(-camp.events // camp.batch_size)
     done = done_batches(out_dir)
@@ -276,7 +320,7 @@ def run_campaign(
         command=command,
         extra=manifest_extra,
     )
-    n0, ok0 = _count(out_dir)
+    n0, ok0 = count_attempts(out_dir)
     bar = _Progress(progress, camp.events, n0, ok0)
     scen_json = json.dumps(scenario.model_dump(mode="json", by_alias=True))
     written = 0
@@ -318,9 +362,26 @@ def run_campaign(
                         for f in futures:
                             f.cancel()
                         break
+    except BaseException as err:
+        # the manifest says what happened; the batches already written stay and resume
+        n, ok = count_attempts(out_dir)
+        manifest_extra.update(
+            status="interrupted" if isinstance(err, KeyboardInterrupt) else "failed",
+            n_attempts_written=n,
+            n_success=ok,
+            error=f"{type(err).__name__}: {err}"[:500],
+        )
+        write_manifest(
+            out_dir,
+            seed=camp.seed,
+            config=scenario.model_dump(mode="json", by_alias=True),
+            command=command,
+            extra=manifest_extra,
+        )
+        raise
     finally:
         bar.close()
-    n, ok = _count(out_dir)
+    n, ok = count_attempts(out_dir)
     complete = len(done_batches(out_dir)) == n_batches
     manifest_extra.update(
         status="complete" if complete and not stopped else "partial",

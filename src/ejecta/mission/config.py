@@ -12,6 +12,7 @@ from typing import Any, Literal
 from pydantic import Field, model_validator
 
 from ejecta.config import ConfigError, StrictModel, load_toml, validate_config
+from ejecta.mission.terminal import TerminalConfig as SimTerminalConfig
 
 
 class CampaignConfig(StrictModel):
@@ -65,20 +66,49 @@ class FleetConfig(StrictModel):
     orbit_radius_m: float = Field(800.0, gt=300.0, le=50_000.0)
     orbit_inclination_deg: float = Field(90.0, ge=0.0, le=180.0)
     turnaround_s: float = Field(3600.0, ge=0.0, description="dock-to-ready time [s]")
-    dry_mass_kg: float = Field(1.0, gt=0, le=100.0)
+    dry_mass_kg: float = Field(
+        1.0, gt=0, le=100.0, description="daughter dry mass incl. grappler [kg]"
+    )
+    propellant_kg: float = Field(
+        0.006,
+        gt=0,
+        le=100.0,
+        description="propellant load per sortie [kg] (the budget; cold gas, terminal.isp_s)",
+    )
+    separation_dv_m_s: float = Field(
+        0.02, ge=0.0, le=1.0, description="docked daughters: separation burn [m/s] (assumed)"
+    )
+    separation_time_s: float = Field(
+        120.0, ge=0.0, description="docked daughters: undock-to-clear time before departure [s]"
+    )
 
 
 class TrackingConfig(StrictModel):
     """Line-of-sight tracking by the assigned daughter until the filter converges."""
 
-    filter: str = "iekf12"
+    filter: str = Field(
+        "iekf12_field",
+        description="ejecta.nav filter; default the iterated EKF tuned for its own field",
+    )
+    filter_gravity: Literal["point_mass", "harmonics"] = Field(
+        "harmonics",
+        description="the filter's own dynamics: Bennu's point mass, or the body-fixed "
+        "spherical-harmonics field (with filter = 'iekf12_field', see ejecta.nav.filters)",
+    )
     cadence_s: float = Field(60.0, gt=0, le=3600.0)
     sigma_los_rad: float = Field(1e-4, gt=0, le=0.1)
     converge_pos_m: float = Field(5.0, gt=0, description="1-sigma RSS position threshold [m]")
     init_sigma_pos_m: float = Field(20.0, gt=0, description="particle prior from detection [m]")
     init_sigma_vel_m_s: float = Field(0.02, gt=0, description="particle prior [m/s]")
-    craft_sigma_pos_m: float = Field(1.0, gt=0, description="daughter's own prior [m]")
-    craft_sigma_vel_m_s: float = Field(0.001, gt=0, description="daughter's own prior [m/s]")
+    craft_sigma_pos_m: float = Field(
+        1.0,
+        gt=0,
+        description="daughter's own navigation fix, 1-sigma per axis [m] (mothership-relative "
+        "ranging and line of sight; assumed)",
+    )
+    craft_sigma_vel_m_s: float = Field(
+        0.001, gt=0, description="daughter's own navigation fix, 1-sigma per axis [m/s] (assumed)"
+    )
     max_time_s: float = Field(3600.0, gt=0, description="declare 'filter not converged' after [s]")
 
 
@@ -94,6 +124,9 @@ class GuidanceConfig(StrictModel):
     tof_max_s: float = Field(4 * 3600.0, gt=0)
     n_tof: int = Field(48, ge=2, le=2000, description="arrival-time grid")
     replan_interval_s: float = Field(900.0, gt=0, description="mid-course re-plan interval [s]")
+    min_replan_tof_s: float = Field(
+        225.0, ge=0.0, description="no re-plan when less than this remains to the hand-over [s]"
+    )
 
     @model_validator(mode="after")
     def _tof_order(self) -> GuidanceConfig:
@@ -104,18 +137,17 @@ class GuidanceConfig(StrictModel):
         return self
 
 
-class TerminalConfig(StrictModel):
-    """Terminal matching and thrusting."""
+class TerminalConfig(SimTerminalConfig):
+    """Terminal approach and docking: every key of :class:`ejecta.mission.terminal.TerminalConfig`
+    (the simulated 6-DOF approach: thrusters, sensing, guidance, docking tolerances), plus the
+    mission's choices below."""
 
-    layout: str = Field("default", description="thruster layout: 'default' or a JSON path")
-    allocator: str = "lp"
-    failed_thruster: int = Field(-1, ge=-1, description="index of a failed thruster; -1: none")
-    failure_probability: float = Field(0.0, ge=0.0, le=1.0, description="random single failure")
-    isp_s: float = Field(60.0, gt=0, le=500.0, description="specific impulse [s] (cold gas)")
-    sigma_pos_m: float = Field(0.002, ge=0.0, description="close-range relative position 1-sigma")
-    sigma_vel_m_s: float = Field(0.002, ge=0.0, description="relative velocity 1-sigma [m/s]")
-    align_sigma_deg: float = Field(3.0, ge=0.0, le=90.0, description="spin-axis alignment error")
-    approach_speed_m_s: float = Field(0.005, ge=0.0, le=1.0, description="closing speed at contact")
+    handover_s: float = Field(
+        300.0, gt=0.0, description="the terminal phase starts this long before arrival [s]"
+    )
+    failure_probability: float = Field(
+        0.0, ge=0.0, le=1.0, description="chance of a random single thruster failure per sortie"
+    )
 
 
 class CaptureConfig(StrictModel):
@@ -130,8 +162,12 @@ class ReturnConfig(StrictModel):
     tof_min_s: float = Field(600.0, gt=0)
     tof_max_s: float = Field(4 * 3600.0, gt=0)
     n_tof: int = Field(32, ge=2, le=2000)
-    docking_tolerance_m: float = Field(0.05, gt=0)
-    docking_sigma_m: float = Field(0.02, ge=0.0, description="final-approach error 1-sigma [m]")
+    docking_approach_s: float = Field(
+        300.0, gt=0.0, description="docking starts this long before the return arrival [s]"
+    )
+    transfer_time_s: float = Field(
+        600.0, ge=0.0, description="sample transfer to the mothership after docking [s]"
+    )
 
     @model_validator(mode="after")
     def _tof_order(self) -> ReturnConfig:
@@ -192,7 +228,10 @@ def load_scenario(path: str | Path | None = None, **overrides: Any) -> MissionSc
     path : str or Path, optional
         A TOML file (``scenarios/mission_default.toml``).
     **overrides
-        Dotted keys (``"campaign.events"``) with values replacing those of the file.
+        Dotted keys (``"campaign.events"``) with values replacing those of the file. ``None`` is
+        a value like any other (it sets an optional key to ``None``, e.g.
+        ``campaign.fast_exact_below_m=None``: the model's default shell); leave a key out to
+        keep the file's value.
 
     Raises
     ------
@@ -203,8 +242,6 @@ def load_scenario(path: str | Path | None = None, **overrides: Any) -> MissionSc
     if overrides:
         data = scen.model_dump(mode="json", by_alias=True)
         for key, value in overrides.items():
-            if value is None:
-                continue
             parts = key.split(".")
             node = data
             for p in parts[:-1]:

@@ -24,7 +24,7 @@ from ejecta.mission import phases as ph
 from ejecta.mission.attempt import run_attempt
 from ejecta.mission.campaign import preflight, rows_to_table, single_threaded
 from ejecta.mission.config import MissionScenario, scenario_from_dict
-from ejecta.mission.providers import get_providers, launch_event_from_row
+from ejecta.mission.context import get_context, launch_event_from_row
 from ejecta.results import write_manifest, write_table
 from ejecta.seeding import case_rng, case_seed
 
@@ -58,7 +58,7 @@ def variant_scenarios(scenario: MissionScenario) -> list[tuple[str, MissionScena
 
 def launches_for(scenario: MissionScenario, replicate: int) -> list[dict]:
     """All particles launched in ``days.days`` days for ``replicate``, in launch order."""
-    prov = get_providers(scenario)
+    prov = get_context(scenario)
     seed = int(case_seed(scenario.campaign.seed, replicate, 0).generate_state(1)[0])
     df = sample_launches(scenario.environment.preset, scenario.days.days, seed, body=prov.body)
     rng = case_rng(scenario.campaign.seed, replicate, 2)
@@ -69,12 +69,12 @@ def run_days_task(scenario_json: str, variant: str, replicate: int) -> pa.Table:
     """One variant x replicate: every launch of the period in time order, shared fleet."""
     single_threaded()
     scen = scenario_from_dict(json.loads(scenario_json))
-    prov = get_providers(scen)
+    prov = get_context(scen)
     fleet = ph.make_fleet(scen.fleet)
     rows = []
     for k, ev in enumerate(launches_for(scen, replicate)):
         rng = case_rng(scen.campaign.seed, replicate, 1, k)
-        rows.append(run_attempt(scen, k, providers=prov, fleet=fleet, event=ev, rng=rng))
+        rows.append(run_attempt(scen, k, context=prov, fleet=fleet, event=ev, rng=rng))
     table = rows_to_table(rows, {"variant": variant, "replicate": replicate})
     weeks = np.floor(np.asarray(table.column("t_launch_s").to_numpy(zero_copy_only=False)) / WEEK_S)
     return table.append_column("week", pa.array(weeks.astype(np.int64)))

@@ -1,22 +1,42 @@
-"""The phases of one capture attempt, each a function (issue 9, steps 1-6).
+"""The phases of one capture attempt, each a function (issues 9 and 15).
 
-Every phase takes plain states and the :class:`~ejecta.mission.providers.Providers` (the other
-rooms' models) and returns a small dataclass; :func:`ejecta.mission.attempt.run_attempt` chains
-them. Frames: ``N`` body-centred inertial with the Sun along +x_N (the Sun moves ~1 deg/day around
-Bennu, negligible within one attempt), z along the spin pole. Times are seconds from the epoch at
-which ``N`` and the body-fixed frame coincide.
+Every phase takes plain states and the :class:`~ejecta.mission.context.MissionContext` (the other
+rooms' models, public typed fields) and returns a small dataclass;
+:func:`ejecta.mission.attempt.run_attempt` chains them.
 
-The concept paper (section on the mission concept) gives the architecture (mothership, deployed
-nanospacecraft, LOS navigation, Lambert or neural guidance, capture, return) but no timeline
-numbers; the defaults in :mod:`ejecta.mission.config` are this module's choices, stated there.
+Frames: ``N`` body-centred inertial, z along the spin pole, coinciding with the body-fixed frame
+at t = 0. The Sun is the ephemeris Sun (:mod:`ejecta.ephemeris`, through the environment room) and
+there is one mothership, :attr:`MissionContext.mothership`: the camera that detects, the dock of
+docked daughters and the target of the return and of docking.
+
+Knowledge, not truth
+--------------------
+Truth (``Trajectory`` objects of the particle and of the craft, propagated in the campaign's
+gravity field) moves the world, generates the measurements and judges outcomes. Every decision
+uses an estimate with its covariance:
+
+- **detection**: the mothership's estimate of the particle at ``t_detect`` is truth plus an error
+  drawn from ``N(0, P_det)``, ``P_det = diag(init_sigma_pos_m^2, init_sigma_vel_m_s^2)`` per axis
+  (stated model of its short line-of-sight arc; an assumption, ``tracking.init_sigma_*``). It
+  drives the schedule and is the particle prior of the daughter's filter.
+- **the daughter's own state**: before tracking, truth plus ``N(0, diag(craft_sigma_pos_m^2,
+  craft_sigma_vel_m_s^2))`` per axis (stated model: mothership-relative ranging and line of sight;
+  assumed 1 m / 1 mm/s), then the 12-state line-of-sight filter (``ejecta.nav.track``) estimates
+  craft and particle together, from detection to the terminal hand-over, re-run segment by
+  segment along the flown transfer with the commanded burns applied to its estimate.
+- **plans**: the particle's estimate is propagated in the known field (the prediction) and its
+  covariance with the finite-difference state-transition matrix; Lambert arcs leave from the
+  craft's estimated state; a burn is ``v_required - v_estimated``, applied to the true velocity.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ejecta import dynamics
 from ejecta.environment.observation import observe
 from ejecta.mission.config import (
     FleetConfig,
@@ -26,7 +46,8 @@ from ejecta.mission.config import (
     TerminalConfig,
     TrackingConfig,
 )
-from ejecta.mission.providers import Providers, Trajectory
+from ejecta.mission.context import MissionContext, Trajectory
+from ejecta.nav import TrackResult
 from ejecta.nav import track as nav_track
 
 #: The fixed list of failure reasons (issue 9); ``""`` means success.
@@ -40,7 +61,8 @@ FAILURE_REASONS: tuple[str, ...] = (
     "docking failed",
 )
 
-SUN_N = np.array([1.0, 0.0, 0.0])
+#: Standard gravity [m/s^2] of the rocket equation.
+G0 = 9.80665
 
 
 # ----------------------------------------------------------------------------- orbits
@@ -50,8 +72,8 @@ def circular_orbit_state(
     """State (..., 6) [m, m/s] on a circular two-body orbit of ``radius`` with unit ``normal``.
 
     The argument of latitude is ``phase0 + n t`` from a reference axis in the orbit plane; the
-    two-body circular orbit is exact for a point mass, and at 1.5 km from Bennu the C20 term
-    perturbs it by ~(245/1500)^2 * 0.026 ~ 7e-4 of the point-mass acceleration.
+    two-body circular orbit is exact for a point mass, and at 0.8-1.5 km from Bennu the C20 term
+    perturbs it by ~(245/800)^2 * 0.026 ~ 2e-3 of the point-mass acceleration.
     """
     if radius <= 0:
         raise ValueError(f"radius must be > 0 m, got {radius}")
@@ -68,17 +90,6 @@ def circular_orbit_state(
     return np.concatenate((r, v), axis=-1)
 
 
-def mothership_normal(cfg: MothershipConfig) -> np.ndarray:
-    """Orbit normal of the parking orbit: terminator (normal along the Sun line) or equatorial
-    (along the pole)."""
-    return {"terminator": SUN_N, "equatorial": np.array([0.0, 0.0, 1.0])}[cfg.orbit]
-
-
-def mothership_state(mu: float, cfg: MothershipConfig, t: float | np.ndarray) -> np.ndarray:
-    """Mothership state (..., 6) on its parking orbit at ``t`` [s]."""
-    return circular_orbit_state(mu, cfg.orbit_radius_m, mothership_normal(cfg), 0.0, t)
-
-
 @dataclass
 class Daughter:
     """One nanospacecraft of the fleet: where it waits and when it is free again."""
@@ -92,11 +103,12 @@ class Daughter:
     propellant_used_kg: float = 0.0
     sorties: int = 0
 
-    def state(self, mu: float, ms_cfg: MothershipConfig, t: float) -> np.ndarray:
-        """Inertial state at ``t`` [s] while waiting."""
+    def state(self, ctx: MissionContext, t: float | np.ndarray) -> np.ndarray:
+        """Inertial state (..., 6) at ``t`` [s] while waiting: the mothership's (docked) or
+        its circular low orbit's."""
         if self.home == "docked":
-            return mothership_state(mu, ms_cfg, t)
-        return circular_orbit_state(mu, self.radius, self.normal, self.phase0, t)
+            return ctx.mothership.state(t)
+        return circular_orbit_state(ctx.mu, self.radius, self.normal, self.phase0, t)
 
 
 def make_fleet(cfg: FleetConfig) -> list[Daughter]:
@@ -113,46 +125,168 @@ def make_fleet(cfg: FleetConfig) -> list[Daughter]:
     return fleet
 
 
+# ----------------------------------------------------------------------------- mass
+@dataclass
+class CraftMassLedger:
+    """The craft's mass history: dry + propellant + sample [kg]; every burn through Tsiolkovsky
+    (:func:`ejecta.thrusters.delta_v_plan`, which includes the layout's efficiency)."""
+
+    dry_kg: float
+    propellant_kg: float
+    sample_kg: float = 0.0
+    spent: dict[str, float] = field(default_factory=dict)
+    dv: dict[str, float] = field(default_factory=dict)
+    impulse_n_s: float = 0.0
+
+    @property
+    def total_kg(self) -> float:
+        """Current mass [kg]."""
+        return self.dry_kg + self.propellant_kg + self.sample_kg
+
+    def burn(self, ctx: MissionContext, dv_N: np.ndarray, phase: str, failed: int = -1) -> bool:
+        """Fly one impulsive burn ``dv_N`` [m/s] along the layout's most efficient body axis
+        (free attitude) and book its propellant under ``phase``: the allocation of
+        :func:`ejecta.thrusters.delta_v_plan` along that axis (efficiency ``eta``, cached per
+        failed thruster by :meth:`MissionContext.best_attitude`), then the rocket equation
+        ``m_p = m (1 - exp(-|dv| / (eta Isp g0)))`` with the current mass. Returns False when
+        the remaining thrusters cannot make it or the propellant is short (nothing is booked;
+        the burn is not flown)."""
+        dv = float(np.linalg.norm(dv_N))
+        self.spent.setdefault(phase, 0.0)
+        self.dv.setdefault(phase, 0.0)
+        if dv == 0.0:
+            return True
+        _dir, eta = ctx.best_attitude(failed)
+        if eta <= 0.0:
+            return False
+        isp = ctx.scenario.terminal.isp_s
+        kg = tsiolkovsky_kg(self.total_kg, dv / eta, isp)
+        if kg > self.propellant_kg:
+            return False
+        self.book(phase, kg, dv / eta, kg * isp * G0)
+        return True
+
+    def book(self, phase: str, kg: float, dv_cost: float, impulse: float = 0.0) -> None:
+        """Book propellant [kg] and propellant-equivalent Delta-v [m/s] under ``phase``."""
+        self.propellant_kg -= kg
+        self.spent[phase] = self.spent.get(phase, 0.0) + kg
+        self.dv[phase] = self.dv.get(phase, 0.0) + dv_cost
+        self.impulse_n_s += impulse
+
+
+def tsiolkovsky_kg(mass_kg: float, dv_m_s: float, isp_s: float) -> float:
+    """Propellant [kg] for ``dv_m_s`` from ``mass_kg``: m (1 - exp(-dv / (Isp g0)))."""
+    return float(mass_kg * (1.0 - np.exp(-dv_m_s / (isp_s * G0))))
+
+
 # ----------------------------------------------------------------------------- 1. detect
 @dataclass
 class Detection:
-    """Outcome of the mothership's search: when and from how far the particle was first seen."""
+    """Outcome of the mothership's search: when and from where the particle was first seen."""
 
     detected: bool
     t_detect: float = np.nan
     range_m: float = np.nan
+    observer_pos: np.ndarray = field(default_factory=lambda: np.full(3, np.nan))
 
 
-def detect(prov: Providers, traj: Trajectory, diameter: float, cfg: MothershipConfig) -> Detection:
+def detect(
+    ctx: MissionContext, traj: Trajectory, diameter: float, cfg: MothershipConfig
+) -> Detection:
     """Phase 1: the mothership's camera images every ``camera_cadence_s`` from launch.
 
-    With the environment room's ``observe`` (nadir camera, field of view, brightness limit with
-    the Lambert-sphere phase function, eclipse, occultation) the detection is confirmed at the
-    frame where the particle has been seen ``min_track_frames`` times."""
+    The environment room's ``observe`` (nadir camera, field of view, brightness limit with the
+    Lambert-sphere phase function, eclipse, occultation) on the mothership model of
+    ``ctx.observation`` (the same orbit as :attr:`MissionContext.mothership`); the detection is
+    confirmed at the frame where the particle has been seen ``min_track_frames`` times."""
     t0 = traj.times[0]
     t_stop = min(traj.t_end, t0 + cfg.detect_window_s)
     times = np.arange(t0 + cfg.camera_cadence_s, t_stop + 1e-9, cfg.camera_cadence_s)
     if times.size == 0:
         return Detection(False)
     r_p = traj.state_at(times)[:, :3]
-    r_m = mothership_state(prov.mu, cfg, times)[:, :3]
     res = observe(
         r_p[None],
         times,
         np.ones((1, times.size), dtype=bool),
         np.array([diameter]),
-        prov.body,
-        prov._obs_config,
-        prov._sun_config,
+        ctx.body,
+        ctx.observation,
+        ctx.sun,
     )
     hits = np.asarray(res["detected"][0], dtype=bool)
-    # confirmed once the camera has seen it in min_track_frames frames
-    count = np.cumsum(hits)
-    vis = count >= cfg.min_track_frames
+    vis = np.cumsum(hits) >= cfg.min_track_frames
     if not vis.any():
         return Detection(False)
     k = int(np.argmax(vis))
-    return Detection(True, float(times[k]), float(np.linalg.norm(r_p[k] - r_m[k])))
+    r_m = ctx.mothership.position(times[k])
+    return Detection(True, float(times[k]), float(np.linalg.norm(r_p[k] - r_m)), r_m)
+
+
+def mothership_estimate(
+    truth: Trajectory, t: float, cfg: TrackingConfig, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """The mothership's estimate (6,) of the particle at ``t`` and its covariance (6, 6): truth
+    plus a draw from ``P_det`` (module docstring; stated model, ``init_sigma_*``)."""
+    sig = np.array([cfg.init_sigma_pos_m] * 3 + [cfg.init_sigma_vel_m_s] * 3)
+    return truth.state_at(t) + sig * rng.standard_normal(6), np.diag(sig**2)
+
+
+def craft_fix(
+    truth_state: np.ndarray, cfg: TrackingConfig, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """The daughter's own navigation fix (6,), (6, 6): truth plus a draw from
+    ``diag(craft_sigma_pos_m^2, craft_sigma_vel_m_s^2)`` (stated model, module docstring)."""
+    sig = np.array([cfg.craft_sigma_pos_m] * 3 + [cfg.craft_sigma_vel_m_s] * 3)
+    return np.asarray(truth_state, float) + sig * rng.standard_normal(6), np.diag(sig**2)
+
+
+# ----------------------------------------------------------------------------- prediction
+def predict(
+    ctx: MissionContext, est: np.ndarray, t: float, span: float, dt: float
+) -> Trajectory | None:
+    """The particle's predicted path from an estimate (6,) at ``t`` [s], in the known field.
+
+    A particle in flight is above the surface: an estimate that lies inside the body is moved
+    radially to 1 m above the local surface (the constraint the estimator knows) before it is
+    propagated; ``None`` if even that fails."""
+    r = np.asarray(est[:3], float)
+    for attempt in range(2):
+        try:
+            return ctx.propagate(r, est[3:], t, max(span, dt), dt)
+        except ValueError as err:
+            if "inside the body" not in str(err) or attempt:
+                if "inside the body" in str(err):
+                    return None
+                raise
+            rad = float(ctx.surface_radius(r[None], np.array([t]))[0]) + 1.0
+            r = r / np.linalg.norm(r) * max(rad, float(np.linalg.norm(r)))
+    return None  # pragma: no cover
+
+
+def propagate_covariance(
+    ctx: MissionContext, est: np.ndarray, P: np.ndarray, t0: float, t1: float
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """Mean (6,) and covariance (6, 6) of an estimate propagated from ``t0`` to ``t1`` [s] in the
+    known field: ``P1 = Phi P Phi^T`` with the state-transition matrix by central differences
+    (steps 0.5 m, 0.05 mm/s; one batched propagation of 13 states). ``None`` if the estimate
+    does not reach ``t1`` (predicted impact)."""
+    if t1 <= t0:
+        return np.asarray(est, float).copy(), np.asarray(P, float).copy()
+    h = np.array([0.5] * 3 + [5e-5] * 3)
+    pert = np.vstack((est, est + np.diag(h), est - np.diag(h)))
+    # keep the perturbed starts above the surface: shift the position steps outwards
+    try:
+        grid, states, valid, _out = ctx.propagate_many(
+            pert[:, :3], pert[:, 3:], t0, t1 - t0, t1 - t0
+        )
+    except ValueError:
+        return None
+    if not valid[:, -1].all():
+        return None
+    end = states[:, -1, :]
+    phi = (end[1:7] - end[7:13]).T / (2.0 * h)[None, :]
+    return end[0], phi @ P @ phi.T
 
 
 # ----------------------------------------------------------------------------- 2. schedule
@@ -166,18 +300,18 @@ class Assignment:
 
 
 def lambert_both(
-    prov: Providers,
+    ctx: MissionContext,
     craft: np.ndarray,
     r1: np.ndarray,
     tgt: np.ndarray,
     tof: np.ndarray,
     planner: bool = True,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Both zero-rev branches (prograde and retrograde about z_N); per row the one with the
-    smaller departure + arrival Delta-v. Needed because daughters fly polar orbits, where
-    'prograde' about the spin pole is no preference at all."""
-    a1, a2, sa = prov.lambert(r1, tgt[:, :3], tof, prograde=True, planner=planner)
-    b1, b2, sb = prov.lambert(r1, tgt[:, :3], tof, prograde=False, planner=planner)
+    smaller departure + arrival Delta-v, and whether it is the prograde one. Needed because
+    daughters fly polar orbits, where 'prograde' about the spin pole is no preference."""
+    a1, a2, sa = ctx.lambert(r1, tgt[:, :3], tof, prograde=True, planner=planner)
+    b1, b2, sb = ctx.lambert(r1, tgt[:, :3], tof, prograde=False, planner=planner)
     ca = np.linalg.norm(a1 - craft[3:], axis=1) + np.linalg.norm(tgt[:, 3:] - a2, axis=1)
     cb = np.linalg.norm(b1 - craft[3:], axis=1) + np.linalg.norm(tgt[:, 3:] - b2, axis=1)
     ca = np.where(sa == 0, ca, np.inf)
@@ -187,60 +321,40 @@ def lambert_both(
         np.where(use_b[:, None], b1, a1),
         np.where(use_b[:, None], b2, a2),
         np.where(use_b, sb, sa),
+        ~use_b,
     )
 
 
-def correction(
-    prov: Providers,
-    r: np.ndarray,
-    v: np.ndarray,
-    aim: np.ndarray,
-    tof: float,
-    planner: bool = True,
-) -> np.ndarray | None:
-    """Re-targeting Lambert arc from ``(r, v)`` to ``aim`` in ``tof`` [s]: the branch closest to
-    the current velocity (a mid-course correction), or ``None`` if neither branch solves."""
-    best = None
-    for pro in (True, False):
-        v1, _v2, st = prov.lambert(
-            r[None, :], aim[None, :], np.array([tof]), prograde=pro, planner=planner
-        )
-        if st[0] == 0 and np.isfinite(v1).all():
-            if best is None or np.linalg.norm(v1[0] - v) < np.linalg.norm(best - v):
-                best = v1[0].copy()
-    return best
-
-
 def best_transfer(
-    prov: Providers,
+    ctx: MissionContext,
     craft: np.ndarray,
     t_dep: float,
     target: Trajectory,
     guid: GuidanceConfig,
     t_latest: float,
     max_checks: int = 6,
+    planner: bool = True,
 ) -> dict:
-    """Cheapest zero-rev Lambert arc from ``craft`` (6,) at ``t_dep`` to ``target`` on a grid of
-    arrival times up to ``t_latest``; returns a dict with ``status`` ('ok', 'late', 'infeasible',
-    'dv') and the arc. Constraints: Lambert status; the arc (sampled, two-body) stays
-    ``min_altitude_m`` above the local surface of the shape (checked for the ``max_checks``
-    cheapest arcs); total (departure + velocity match) within the budget."""
+    """Cheapest zero-rev Lambert arc from ``craft`` (6,, an estimate) at ``t_dep`` to ``target``
+    (a prediction) on a grid of arrival times up to ``t_latest``; returns a dict with ``status``
+    ('ok', 'late', 'infeasible', 'dv') and the arc. Constraints: Lambert status; the arc
+    (sampled, two-body) stays ``min_altitude_m`` above the local surface of the shape (checked
+    for the ``max_checks`` cheapest arcs); total (departure + velocity match) within the
+    budget."""
     t_hi = min(t_dep + guid.tof_max_s, t_latest)
     if t_hi <= t_dep + guid.tof_min_s:
         return {"status": "late"}
     t_arr = np.linspace(t_dep + guid.tof_min_s, t_hi, guid.n_tof)
     tgt = target.state_at(t_arr)
     r1 = np.broadcast_to(craft[:3], (t_arr.size, 3))
-    v1, v2, status = lambert_both(prov, craft, r1, tgt, t_arr - t_dep)
+    v1, v2, status, pro = lambert_both(ctx, craft, r1, tgt, t_arr - t_dep, planner)
     dv_dep = np.linalg.norm(v1 - craft[3:], axis=1)
     dv_arr = np.linalg.norm(tgt[:, 3:] - v2, axis=1)
     tof = t_arr - t_dep
-    rmin = prov.arc_min_radius(r1, v1, tgt[:, :3], tof)
-    # cheap pre-filter (arcs through the inner half of the body), then the exact clearance test
-    # above the local surface for the cheapest candidates
-    ok = (status == 0) & (rmin >= 0.5 * prov.radius_ref) & np.isfinite(dv_dep) & np.isfinite(dv_arr)
+    rmin = ctx.arc_min_radius(r1, v1, tgt[:, :3], tof)
+    ok = (status == 0) & (rmin >= 0.5 * ctx.radius_ref) & np.isfinite(dv_dep) & np.isfinite(dv_arr)
     # propellant-equivalent Delta-v: burns are flown along the layout's most efficient axis
-    fac = prov.dv_factor()
+    fac = ctx.dv_factor()
     dv_dep = dv_dep * fac
     dv_arr = dv_arr * fac
     cost = np.where(ok, dv_dep + dv_arr, np.inf)
@@ -248,7 +362,7 @@ def best_transfer(
     for k in np.argsort(cost)[:max_checks]:
         if not np.isfinite(cost[k]):
             break
-        if prov.arc_clearance(craft[:3], v1[k], t_dep, float(tof[k])) >= guid.min_altitude_m:
+        if ctx.arc_clearance(craft[:3], v1[k], t_dep, float(tof[k])) >= guid.min_altitude_m:
             chosen = int(k)
             break
     if chosen < 0:
@@ -259,6 +373,7 @@ def best_transfer(
         "t_arr": float(t_arr[k]),
         "v1": v1[k].copy(),
         "v2": v2[k].copy(),
+        "prograde": bool(pro[k]),
         "dv_dep": float(dv_dep[k]),
         "dv_arr": float(dv_arr[k]),
         "cost": float(cost[k]),
@@ -267,30 +382,29 @@ def best_transfer(
 
 
 def schedule(
-    prov: Providers,
+    ctx: MissionContext,
     fleet: list[Daughter],
     t_now: float,
-    coarse: Trajectory,
-    ms_cfg: MothershipConfig,
+    prediction: Trajectory,
     guid: GuidanceConfig,
     policy: str = "nearest",
 ) -> Assignment:
     """Phase 2: assign a free daughter that can reach the particle.
 
-    ``coarse`` is the mothership's prediction of the particle's path from its detection. A daughter
-    is a candidate if free at ``t_now`` and :func:`best_transfer` finds an arc within budget
-    arriving before the predicted end of flight. Policies: ``nearest`` (least Delta-v),
-    ``first_free`` / ``largest_first`` (lowest index among candidates; ``largest_first`` orders
-    events, see :mod:`ejecta.mission.days`).
+    ``prediction`` is the particle's path predicted from the mothership's detection estimate
+    (never the truth). A daughter is a candidate if free at ``t_now`` and :func:`best_transfer`
+    from its (nominal, catalogued) waiting state finds an arc within budget arriving before the
+    predicted end of flight. Policies: ``nearest`` (least Delta-v), ``first_free`` (lowest index
+    among candidates).
     """
     free = [d for d in fleet if d.free_at <= t_now]
     if not free:
         return Assignment(-1, reason="no free daughter")
-    t_latest = coarse.t_end - guid.arrival_margin_s
+    t_latest = prediction.t_end - guid.arrival_margin_s
     best: tuple[float, int] | None = None
     statuses = []
     for d in free:
-        tr = best_transfer(prov, d.state(prov.mu, ms_cfg, t_now), t_now, coarse, guid, t_latest)
+        tr = best_transfer(ctx, d.state(ctx, t_now), t_now, prediction, guid, t_latest)
         statuses.append(tr["status"])
         if tr["status"] != "ok":
             continue
@@ -309,354 +423,614 @@ def schedule(
 
 # ----------------------------------------------------------------------------- 3. track
 @dataclass
+class NavState:
+    """The on-board 12-state estimate ``[r_s, v_s, r_p, v_p]`` and covariance at ``t``."""
+
+    t: float
+    x: np.ndarray
+    P: np.ndarray
+
+    @property
+    def craft(self) -> np.ndarray:
+        """Craft estimate (6,)."""
+        return self.x[:6]
+
+    @property
+    def particle(self) -> np.ndarray:
+        """Particle estimate (6,)."""
+        return self.x[6:]
+
+
+@dataclass
 class Tracking:
-    """Result of LOS tracking: convergence time and the estimation error history."""
+    """Result of LOS tracking from the waiting orbit: convergence and the filter history."""
 
     converged: bool
     t_converged: float = np.nan
     times: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    err: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))  # estimate - truth
+    x: np.ndarray = field(default_factory=lambda: np.zeros((0, 12)))
+    P: np.ndarray = field(default_factory=lambda: np.zeros((0, 12, 12)))
     sigma_pos_m: float = np.nan
     sigma_vel_m_s: float = np.nan
 
-    def error_at(self, t: float) -> np.ndarray:
-        """Estimate-minus-truth (6,) at the last filter step at or before ``t``."""
-        if self.times.size == 0:
-            return np.zeros(6)
+    def state_at(self, t: float) -> NavState:
+        """The filter's estimate at the last epoch at or before ``t``."""
         k = max(0, int(np.searchsorted(self.times, t, side="right")) - 1)
-        return self.err[k]
+        return NavState(float(self.times[k]), self.x[k].copy(), self.P[k].copy())
 
 
-def track(
-    prov: Providers,
-    truth: Trajectory,
-    observer: Trajectory,
-    t_start: float,
+def _nav_run(
+    ctx: MissionContext,
+    craft_truth: np.ndarray,
+    particle_truth: np.ndarray,
+    times: np.ndarray,
+    x0: np.ndarray,
+    P0: np.ndarray,
     cfg: TrackingConfig,
     rng: np.random.Generator,
-) -> Tracking:
-    """Phase 3: the daughter's camera gives a line of sight every ``cadence_s``; the nav room's
-    filter (``ejecta.nav.track``, the 12-state iterated EKF by default) runs until its particle
-    1-sigma RSS position stays below ``converge_pos_m`` (its convergence test).
-
-    The daughter is on its waiting orbit while it tracks. Estimates at later epochs (mid-course
-    re-plans) reuse this run's error history up to ``t_start + max_time_s``: the geometry after
-    departure is approximated by the waiting orbit's (a simplification; the filter is not re-run
-    along the transfer). Priors: the daughter knows itself to ``craft_sigma_*``, the particle to
-    ``init_sigma_*`` (from the mothership's detection)."""
-    t_stop = min(truth.t_end, t_start + cfg.max_time_s)
-    times = np.arange(t_start, t_stop + 1e-9, cfg.cadence_s)
-    if times.size < 3:
-        return Tracking(False)
-    xs = observer.state_at(times)
-    xp = truth.state_at(times)
-    sig = np.array(
-        [cfg.craft_sigma_pos_m] * 3
-        + [cfg.craft_sigma_vel_m_s] * 3
-        + [cfg.init_sigma_pos_m] * 3
-        + [cfg.init_sigma_vel_m_s] * 3
-    )
-    P0 = np.diag(sig**2)
-    x0 = np.concatenate((xs[0], xp[0])) + sig * rng.standard_normal(12)
-    res = nav_track(
-        xs,
-        xp,
+    converge: float,
+    landed: bool = False,
+) -> TrackResult:
+    return nav_track(
+        craft_truth,
+        particle_truth,
         times,
-        mu=prov.mu,
+        mu=ctx.mu,
         noise_rad=cfg.sigma_los_rad,
         filter=cfg.filter,
         seed=int(rng.integers(0, 2**62)),
         x0=x0,
         P0=P0,
-        occultation_radius_m=prov.radius_ref,
-        converge_sigma_m=cfg.converge_pos_m,
+        occultation_radius_m=ctx.radius_ref,
+        converge_sigma_m=converge,
+        landed=landed,
+        gravity=ctx.filter_gravity,
+        spin=None
+        if ctx.filter_gravity is None
+        else (float(ctx.body.spin_rate), float(getattr(ctx.body, "spin_accel", 0.0))),
+    )
+
+
+def track(
+    ctx: MissionContext,
+    truth: Trajectory,
+    observer: Trajectory,
+    t_start: float,
+    cfg: TrackingConfig,
+    rng: np.random.Generator,
+    prior: tuple[np.ndarray, np.ndarray],
+    craft_prior: tuple[np.ndarray, np.ndarray],
+) -> Tracking:
+    """Phase 3: the daughter's camera gives a line of sight every ``cadence_s``; the nav room's
+    filter (``ejecta.nav.track``, the 12-state iterated EKF by default) runs until its particle
+    1-sigma RSS position stays below ``converge_pos_m`` (its convergence test).
+
+    The daughter is on its waiting orbit while it tracks. Priors: the daughter's own fix
+    ``craft_prior`` (:func:`craft_fix`) and the mothership's detection estimate ``prior`` of the
+    particle (:func:`mothership_estimate`)."""
+    t_stop = min(truth.t_end, t_start + cfg.max_time_s)
+    times = np.arange(t_start, t_stop + 1e-9, cfg.cadence_s)
+    if times.size < 3:
+        return Tracking(False)
+    x0 = np.concatenate((craft_prior[0], prior[0]))
+    P0 = np.zeros((12, 12))
+    P0[:6, :6] = craft_prior[1]
+    P0[6:, 6:] = prior[1]
+    res = _nav_run(
+        ctx,
+        observer.state_at(times),
+        truth.state_at(times),
+        times,
+        x0,
+        P0,
+        cfg,
+        rng,
+        cfg.converge_pos_m,
         landed=bool(truth.outcome == 1 and truth.t_end <= t_stop + 1e-9),
     )
-    err = np.asarray(res.errors)[:, 6:12]
-    ok = np.isfinite(err).all(axis=1)
+    fx = np.asarray(res.filter.x)
+    fP = np.asarray(res.filter.P)
+    ok = np.isfinite(fx).all(axis=1)
     if not res.converged or res.convergence_time is None:
-        return Tracking(False, times=times[ok], err=err[ok])
+        return Tracking(False, times=times[ok], x=fx[ok], P=fP[ok])
     tc = float(res.convergence_time)
+    k = int(np.searchsorted(times, tc))
     return Tracking(
         True,
         tc,
         times[ok],
-        err[ok],
-        float(np.sqrt(np.trace(res.P_particle[:3, :3]))),
-        float(np.sqrt(np.trace(res.P_particle[3:, 3:]))),
+        fx[ok],
+        fP[ok],
+        float(np.sqrt(np.trace(fP[k, 6:9, 6:9]))),
+        float(np.sqrt(np.trace(fP[k, 9:12, 9:12]))),
     )
+
+
+def navigate(
+    ctx: MissionContext,
+    nav: NavState,
+    craft_seg: Trajectory,
+    truth: Trajectory,
+    t1: float,
+    cfg: TrackingConfig,
+    rng: np.random.Generator,
+) -> NavState:
+    """Carry the on-board filter from ``nav.t`` to ``t1`` along the flown (true) craft segment,
+    line-of-sight frames every ``cadence_s`` at most; the particle's truth past its end of
+    flight is not observed (the estimate is propagated by the filter, then by
+    :func:`propagate_covariance`)."""
+    t0 = nav.t
+    t_obs = min(t1, truth.t_end, craft_seg.t_end)
+    if t_obs - t0 < 1.0:
+        return nav
+    n = int(np.ceil((t_obs - t0) / cfg.cadence_s)) + 1
+    times = np.linspace(t0, t_obs, max(n, 2))
+    res = _nav_run(
+        ctx,
+        craft_seg.state_at(times),
+        truth.state_at(times),
+        times,
+        nav.x,
+        nav.P,
+        cfg,
+        rng,
+        cfg.converge_pos_m,
+    )
+    x = np.asarray(res.filter.x)[-1]
+    P = np.asarray(res.filter.P)[-1]
+    if not np.isfinite(x).all():
+        return nav
+    return NavState(float(times[-1]), x.copy(), P.copy())
 
 
 # ----------------------------------------------------------------------------- 4. intercept
 @dataclass
 class Intercept:
-    """Planned and flown intercept: status, times, Delta-v and the craft's arrival state."""
+    """Planned and flown intercept: status, times, burns and the hand-over to the terminal."""
 
-    status: str  # ok | late | infeasible | dv | crashed
+    status: str  # ok | late | infeasible | dv | crashed | propellant
     t_depart: float = np.nan
     t_arrive: float = np.nan
+    t_handover: float = np.nan
     dv_depart: float = 0.0
     dv_midcourse: float = 0.0
     n_replans: int = 0
     r_min: float = np.nan
-    arrival: np.ndarray = field(default_factory=lambda: np.full(6, np.nan))
+    planned: dict = field(default_factory=dict)
+    craft_true: np.ndarray = field(default_factory=lambda: np.full(6, np.nan))
+    nav: NavState | None = None
     path: list[Trajectory] = field(default_factory=list)
 
 
-def _predict(
-    prov: Providers, est: np.ndarray, t: float, span: float, dt: float
-) -> Trajectory | None:
-    """The particle's predicted path from an estimate; ``None`` when the estimate lies inside
-    the body (a particle skimming the surface, estimated to metres): nothing to aim at."""
-    try:
-        return prov.propagate(est[:3], est[3:], t, span, dt)
-    except ValueError as err:
-        if "inside the body" in str(err):
-            return None
-        raise
-
-
 def plan_intercept(
-    prov: Providers,
-    craft: np.ndarray,
-    t_dep: float,
+    ctx: MissionContext,
+    nav: NavState,
+    craft_true: np.ndarray,
     truth: Trajectory,
-    trk: Tracking,
     guid: GuidanceConfig,
+    trk_cfg: TrackingConfig,
+    mass: CraftMassLedger,
+    rng: np.random.Generator,
+    handover_s: float,
+    failed: int = -1,
     dt_sample: float = 30.0,
 ) -> Intercept:
-    """Phase 4: plan on the filter's estimate, fly in the truth model, re-plan at intervals.
+    """Phase 4: plan on the estimates, fly in the truth model, re-plan with guidance's planner.
 
-    The estimate at ``t_dep`` is propagated to predict the particle's path; :func:`best_transfer`
-    picks the cheapest arc that arrives ``arrival_margin_s`` before the predicted end of flight.
-    The craft then coasts in the full gravity model; every ``replan_interval_s`` a new Lambert arc
-    to the re-predicted arrival point (fresher estimate) replaces the velocity: the difference is
-    mid-course Delta-v. This captures both the estimation error and the point-mass Lambert vs real
-    gravity mismatch.
+    The particle's estimate at departure is propagated to predict its path; :func:`best_transfer`
+    from the craft's estimate picks the cheapest arc arriving ``arrival_margin_s`` before the
+    predicted end of flight. The re-plan loop is :func:`ejecta.guidance.closed_loop`'s
+    (:func:`~ejecta.guidance.closed_loop.replan_epochs`, the planner of
+    :meth:`MissionContext.plan`): at each epoch the filter is carried along the flown arc
+    (:func:`navigate`), the particle's fresher estimate re-predicts the aim point at the fixed
+    arrival time, and the burn ``v_required - v_estimated`` is applied to the truth. The craft
+    coasts in the full gravity model. The terminal phase takes over ``handover_s`` before the
+    planned arrival.
     """
-    est0 = truth.state_at(t_dep) + trk.error_at(t_dep)
-    pred = _predict(prov, est0, t_dep, max(truth.t_end - t_dep, 1.0) * 1.5, dt_sample)
+    from ejecta.guidance.closed_loop import replan_epochs
+
+    t_dep = nav.t
+    # no arrival later than tof_max_s: predict that far (plus the margin), never past it
+    span = guid.tof_max_s + guid.arrival_margin_s + 2 * dt_sample
+    pred = predict(ctx, nav.particle, t_dep, span, dt_sample)
     if pred is None:
         return Intercept("late", t_depart=t_dep)
-    tr = best_transfer(prov, craft, t_dep, pred, guid, pred.t_end - guid.arrival_margin_s)
+    tr = best_transfer(
+        ctx, nav.craft, t_dep, pred, guid, pred.t_end - guid.arrival_margin_s, planner=True
+    )
     if tr["status"] != "ok":
         return Intercept(tr["status"], t_depart=t_dep)
     t_arr = tr["t_arr"]
-    out = Intercept("ok", t_dep, t_arr, dv_depart=tr["dv_dep"], r_min=tr["r_min"])
-    r, v, t = craft[:3].copy(), tr["v1"].copy(), t_dep
-    while True:
-        t_next = min(t + guid.replan_interval_s, t_arr)
-        seg = prov.propagate(r, v, t, t_next - t, dt_sample)
-        out.path.append(seg)
-        if seg.outcome != 0 or seg.t_end < t_next - 1e-6:
-            out.status = "crashed"
+    t_hand = max(t_dep + 1.0, t_arr - handover_s)
+    out = Intercept("ok", t_dep, t_arr, t_hand, r_min=tr["r_min"], planned=tr)
+    epochs = replan_epochs(t_dep, t_hand, guid.replan_interval_s, guid.min_replan_tof_s)
+    if epochs.size == 0:
+        epochs = np.array([t_dep])
+    r, v, t = craft_true[:3].copy(), craft_true[3:].copy(), t_dep
+    prograde = tr["prograde"]
+    for j, tk in enumerate(np.append(epochs, t_hand)):
+        if truth.t_end < tk:  # the world: the particle's flight ended before this epoch
+            out.status = "landed"
             return out
-        r, v, t = seg.states[-1, :3].copy(), seg.states[-1, 3:].copy(), t_next
-        if t_arr - t <= 0.25 * guid.replan_interval_s:
+        if tk > t:
+            seg = ctx.propagate(r, v, t, tk - t, min(dt_sample, tk - t))
+            out.path.append(seg)
+            if seg.outcome == 1 or seg.t_end < tk - 1e-6:
+                out.status = "crashed"
+                return out
+            nav = navigate(ctx, nav, seg, truth, tk, trk_cfg, rng)
+            # the filter stopped at the particle's end of flight: coast the estimate on
+            if nav.t < tk:
+                m = propagate_covariance(ctx, nav.craft, nav.P[:6, :6], nav.t, tk)
+                if m is not None:
+                    x = nav.x.copy()
+                    x[:6] = m[0]
+                    nav = NavState(tk, x, nav.P)
+            r, v, t = seg.states[-1, :3].copy(), seg.states[-1, 3:].copy(), tk
+        if j == len(epochs):  # the hand-over epoch: no burn
             break
-        est = truth.state_at(t) + trk.error_at(t)
-        pred = _predict(prov, est, t, t_arr - t + dt_sample, dt_sample)
-        if pred is None:
-            continue
-        aim = pred.state_at(t_arr)[:3]
-        v1n = correction(prov, r, v, aim, t_arr - t)
-        if v1n is not None:
-            out.dv_midcourse += float(np.linalg.norm(v1n - v)) * prov.dv_factor()
-            v = v1n
-            out.n_replans += 1
-    if t < t_arr:
-        seg = prov.propagate(r, v, t, t_arr - t, dt_sample)
-        out.path.append(seg)
-        if seg.outcome != 0:
-            out.status = "crashed"
+        if j == 0:
+            v_req = tr["v1"]
+        else:
+            p = predict(ctx, nav.particle, t, t_arr - t + dt_sample, dt_sample)
+            if p is None:
+                continue
+            v_req = ctx.plan(nav.craft[:3], p.state_at(t_arr)[:3], t_arr - t, prograde)
+            if v_req is None:
+                continue
+        burn = np.asarray(v_req) - nav.craft[3:]
+        phase = "intercept" if j == 0 else "midcourse"
+        if not mass.burn(ctx, burn, phase, failed):
+            out.status = "propellant"
             return out
-        r, v = seg.states[-1, :3], seg.states[-1, 3:]
-    out.arrival = np.concatenate((r, v))
+        v = v + burn
+        x = nav.x.copy()
+        x[3:6] += burn
+        nav = NavState(nav.t, x, nav.P)
+        if j == 0:
+            out.dv_depart = mass.dv["intercept"]
+        else:
+            out.n_replans += 1
+    out.dv_midcourse = mass.dv.get("midcourse", 0.0)
+    out.craft_true = np.concatenate((r, v))
+    out.nav = nav
     return out
 
 
 # ----------------------------------------------------------------------------- 5. terminal
 @dataclass
 class Terminal:
-    """Terminal matching: Delta-v, propellant and the relative state at contact."""
+    """Terminal phase: the contact state handed to capture, its Delta-v and propellant."""
 
+    reached: bool
+    reason: str
     dv: float
     propellant_kg: float
     impulse_n_s: float
     offset_m: float
     rel_speed_m_s: float
-    align_err_rad: float
+    align_err_deg: float
+    rel_spin_rad_s: float
     t_contact: float
     failed_thruster: int
-    feasible: bool
+    craft_state_end: np.ndarray
+    model: str
 
 
-def _frame_from_axis(axis: np.ndarray) -> np.ndarray:
-    """DCM whose third row is ``axis``: the craft's approach axis along the rock's spin axis."""
-    z = axis / np.linalg.norm(axis)
-    ref = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    x = np.cross(ref, z)
-    x /= np.linalg.norm(x)
-    return np.vstack((x, np.cross(z, x), z))
+def accel_function(ctx: MissionContext) -> Callable[[float, np.ndarray], np.ndarray]:
+    """``accel_fn(t, r_N) -> (3,)``: the campaign's gravity in the inertial frame
+    (:func:`ejecta.dynamics.eom`), for the terminal simulation."""
+    f = dynamics.eom(ctx.body, ctx.gravity, frame="inertial")
+    zero = np.zeros(3)
+
+    def accel(t: float, r_N: np.ndarray) -> np.ndarray:
+        return np.asarray(f(float(t), np.concatenate((np.asarray(r_N, float), zero))))[3:]
+
+    return accel
 
 
-def terminal(
-    prov: Providers,
-    arrival: np.ndarray,
-    particle: np.ndarray,
-    t_arrive: float,
+def terminal_approach(
+    ctx: MissionContext,
+    t0: float,
+    craft_true: np.ndarray,
+    nav: NavState,
+    truth: Trajectory,
     spin_axis: np.ndarray,
     spin_rate: float,
-    diameter: float,
     cfg: TerminalConfig,
-    mass_kg: float,
+    mass: CraftMassLedger,
+    failed: int,
     rng: np.random.Generator,
-    t_close: float = 120.0,
-) -> Terminal:
-    """Phase 5 (terminal): null the miss and the relative velocity, align with the spin axis.
+) -> Terminal | None:
+    """Phase 5 (terminal): :func:`ejecta.mission.terminal.simulate_terminal` from the hand-over
+    ``t0`` to contact, the on-board estimates (``nav``, the particle's propagated with its
+    covariance to ``t0``) as its priors, the particle's truth only moving the world. ``None``
+    when the particle's estimate predicts its end of flight before ``t0``."""
+    from ejecta.mission import terminal as term_mod
 
-    The commanded Delta-v is the relative velocity plus a start/stop pair that closes the miss
-    distance in ``t_close`` [s]. It is delivered in the craft's body axes (z along the spin axis)
-    by the thruster layout and allocator, with an optional failed thruster: the matching burn
-    along the layout's most efficient axis (free attitude), the stop burn in the spin-aligned
-    axes; a burn the remaining thrusters cannot make adds to the relative velocity at contact.
-    Close-range sensing leaves
-    ``sigma_pos_m`` / ``sigma_vel_m_s`` errors. The contact state handed to the capture model is
-    the lateral offset, the closing speed along the grappler axis (commanded approach speed +
-    axial velocity error + the rim speed ``spin * d/2 * sin(err)`` that an alignment error
-    ``err`` turns towards the axis: rigid-body kinematics) and the spin rate.
-    """
-    failed = cfg.failed_thruster
-    if failed < 0 and cfg.failure_probability > 0 and rng.random() < cfg.failure_probability:
-        failed = int(rng.integers(0, prov.n_thrusters()))
-    miss = particle[:3] - arrival[:3]
-    dv_rel = particle[3:] - arrival[3:]
-    dcm = _frame_from_axis(spin_axis)
-    pair = miss / t_close
-    # the matching burn has a free attitude: the craft turns its most efficient axis along it;
-    # the stop burn is flown already aligned with the rock's spin axis (craft z)
-    best_dir, _eta = prov.best_attitude(failed)
-    res1 = prov.thrust(best_dir * float(np.linalg.norm(dv_rel + pair)), mass_kg, failed)
-    res2 = prov.thrust(dcm @ (-pair), mass_kg, failed)
-    # a burn the remaining thrusters cannot make is missing at contact
-    shortfall = dcm @ (-pair) - res2["dv_achieved"]
-    if not res1["feasible"]:
-        shortfall = shortfall + dcm @ (dv_rel + pair)
-    err = np.radians(cfg.align_sigma_deg) * abs(rng.standard_normal())
-    lateral = rng.standard_normal(2) * cfg.sigma_pos_m
-    vel_err = rng.standard_normal(3) * cfg.sigma_vel_m_s + shortfall
-    # closing speed along the grappler axis: the commanded approach plus the axial error, plus
-    # the rim speed that a misaligned spin axis sweeps into the approach direction
-    closing = cfg.approach_speed_m_s + vel_err[2] + spin_rate * 0.5 * diameter * np.sin(err)
-    rel_speed = float(max(closing, 0.0))
+    p_est = propagate_covariance(ctx, nav.particle, nav.P[6:, 6:], nav.t, t0)
+    if p_est is None:
+        return None
+    res = term_mod.simulate_terminal(
+        t0_s=t0,
+        craft_true=craft_true,
+        craft_est=nav.craft,
+        craft_cov=nav.P[:6, :6],
+        target_true_fn=truth.state_at,
+        target_est=p_est[0],
+        target_cov=p_est[1],
+        spin_axis_true=spin_axis,
+        spin_rate_rad_s=spin_rate,
+        mass=term_mod.CraftMass(mass.dry_kg, mass.propellant_kg, mass.sample_kg),
+        cfg=cfg.model_copy(update={"failed_thruster": failed}),
+        accel_fn=accel_function(ctx),
+        rng=rng,
+    )
+    mass.book("terminal", res.propellant_kg, res.dv_m_s)
     return Terminal(
-        dv=res1["dv_cost_m_s"] + res2["dv_cost_m_s"],
-        propellant_kg=res1["propellant_kg"] + res2["propellant_kg"],
-        impulse_n_s=res1["impulse_n_s"] + res2["impulse_n_s"],
-        offset_m=float(np.linalg.norm(lateral)),
-        rel_speed_m_s=rel_speed,
-        align_err_rad=float(err),
-        t_contact=t_arrive + t_close,
+        reached=res.reached,
+        reason=res.reason,
+        dv=res.dv_m_s,
+        propellant_kg=res.propellant_kg,
+        impulse_n_s=0.0,
+        offset_m=res.contact_offset_m,
+        rel_speed_m_s=res.closing_speed_m_s,
+        align_err_deg=res.align_err_deg,
+        rel_spin_rad_s=res.rel_spin_rad_s,
+        t_contact=res.t_end_s,
         failed_thruster=failed,
-        feasible=bool(res1["feasible"] and res2["feasible"]),
+        craft_state_end=np.asarray(res.craft_state_end, float),
+        model="simulated",
     )
 
 
 # ----------------------------------------------------------------------------- 6. capture
 def capture(
-    prov: Providers, term: Terminal, spin_rate: float, diameter: float, rng: np.random.Generator
-) -> bool:
-    """Phase 5 (capture): the grappler's envelope decides from the relative state at contact
-    (lateral offset, closing speed, spin, diameter), or one full MuJoCo simulation."""
-    if not term.feasible:
-        return False
-    return prov.capture(term.offset_m, term.rel_speed_m_s, spin_rate, diameter, rng)
+    ctx: MissionContext,
+    term: Terminal,
+    spin_rate: float,
+    diameter: float,
+    rng: np.random.Generator,
+) -> tuple[bool, str, float]:
+    """Phase 5 (capture): from the simulated contact state (lateral offset, closing speed,
+    misalignment, relative spin, diameter). With the grappler's measured envelope the capture
+    probability p decides by a Bernoulli draw; a contact state outside its measured range is a
+    failure ("outside capture envelope"), never clamped. With ``capture.model = "mujoco"`` one
+    full simulation runs. Returns (captured, detail, p)."""
+    if ctx.envelope is not None:
+        p = ctx.capture_probability(
+            term.offset_m, term.rel_speed_m_s, term.rel_spin_rad_s, diameter, term.align_err_deg
+        )
+        if not np.isfinite(p):
+            return False, "outside capture envelope", np.nan
+        ok = bool(rng.random() < p)
+        return ok, "" if ok else f"grappler did not hold the rock (envelope p={p:.2f})", p
+    ok = ctx.capture_mujoco(term.offset_m, term.rel_speed_m_s, term.rel_spin_rad_s, diameter, rng)
+    return ok, "" if ok else "grappler did not hold the rock (mujoco)", np.nan
 
 
 # ----------------------------------------------------------------------------- 7. return
 @dataclass
 class Return:
-    """Return transfer to the mothership and docking."""
+    """Return transfer to the mothership, up to the docking hand-over."""
 
-    status: str  # ok | infeasible | dv | crashed
+    status: str  # ok | infeasible | dv | crashed | propellant
     dv: float = 0.0
     t_depart: float = np.nan
-    t_docked: float = np.nan
-    miss_m: float = np.nan
-    docked: bool = False
+    t_arrive: float = np.nan
+    t_handover: float = np.nan
+    craft_true: np.ndarray = field(default_factory=lambda: np.full(6, np.nan))
+    craft_est: np.ndarray = field(default_factory=lambda: np.full(6, np.nan))
+    craft_cov: np.ndarray = field(default_factory=lambda: np.eye(6))
     path: list[Trajectory] = field(default_factory=list)
 
 
-def return_and_dock(
-    prov: Providers,
-    craft: np.ndarray,
+def return_transfer(
+    ctx: MissionContext,
+    craft_true: np.ndarray,
     t0: float,
-    ms_cfg: MothershipConfig,
     cfg: ReturnConfig,
     guid: GuidanceConfig,
-    dv_left: float,
+    trk_cfg: TrackingConfig,
+    mass: CraftMassLedger,
     rng: np.random.Generator,
+    handover_s: float,
+    failed: int = -1,
     dt_sample: float = 30.0,
+    via_waypoint: bool = True,
 ) -> Return:
-    """Phase 6: Lambert transfer back to the mothership, one mid-course correction half-way (the
-    truth gravity differs from Lambert's point mass), velocity match at arrival, then docking:
-    the final-approach error (1-sigma ``docking_sigma_m`` per axis) must be within
-    ``docking_tolerance_m``."""
+    """Phase 6: Lambert transfer from the craft's navigation fix (:func:`craft_fix`) to the one
+    mothership (its state :meth:`MothershipModel.state`, broadcast to the fleet), flown in the
+    truth field, one mid-course correction half-way from a fresh fix; hands over to docking
+    ``handover_s`` before arrival.
+
+    When every direct zero-rev arc passes through the body or below ``min_altitude_m`` (the
+    mothership on the far side of a low capture point), the craft first climbs to a waypoint
+    at the mothership's orbit radius above its own position (cheapest clear arc), then plans
+    the direct transfer again from there (``via_waypoint``)."""
+    est, P = craft_fix(craft_true, trk_cfg, rng)
     t_arr = t0 + np.linspace(cfg.tof_min_s, cfg.tof_max_s, cfg.n_tof)
-    ms = mothership_state(prov.mu, ms_cfg, t_arr)
-    r1 = np.broadcast_to(craft[:3], (t_arr.size, 3))
-    v1, v2, status = lambert_both(prov, craft, r1, ms, t_arr - t0, planner=False)
-    rmin = prov.arc_min_radius(r1, v1, ms[:, :3], t_arr - t0)
-    ok = (status == 0) & (rmin >= 0.5 * prov.radius_ref)
-    fac = prov.dv_factor()  # propellant-equivalent Delta-v (see best_transfer)
+    ms = ctx.mothership.state(t_arr)
+    r1 = np.broadcast_to(est[:3], (t_arr.size, 3))
+    v1, v2, status, pro = lambert_both(ctx, est, r1, ms, t_arr - t0, planner=False)
+    rmin = ctx.arc_min_radius(r1, v1, ms[:, :3], t_arr - t0)
+    ok = (status == 0) & (rmin >= 0.5 * ctx.radius_ref)
+    fac = ctx.dv_factor()
     cost = fac * np.where(
-        ok, np.linalg.norm(v1 - craft[3:], axis=1) + np.linalg.norm(ms[:, 3:] - v2, axis=1), np.inf
+        ok, np.linalg.norm(v1 - est[3:], axis=1) + np.linalg.norm(ms[:, 3:] - v2, axis=1), np.inf
     )
-    # the capture point may itself be low (a descending particle): the arc must then not dip
-    # below where it starts
     start_alt = float(
-        np.linalg.norm(craft[:3]) - prov.surface_radius(craft[None, :3], np.array([t0]))[0]
+        np.linalg.norm(est[:3]) - ctx.surface_radius(est[None, :3], np.array([t0]))[0]
     )
     need = min(guid.min_altitude_m, start_alt - 0.5)
     k = -1
     for j in np.argsort(cost)[:6]:
         if not np.isfinite(cost[j]):
             break
-        if prov.arc_clearance(craft[:3], v1[j], t0, float(t_arr[j] - t0)) >= need:
+        if ctx.arc_clearance(est[:3], v1[j], t0, float(t_arr[j] - t0)) >= need:
+            k = int(j)
+            break
+    if k < 0 and via_waypoint:
+        return _return_via_waypoint(
+            ctx, craft_true, est, t0, cfg, guid, trk_cfg, mass, rng, handover_s, failed,
+            dt_sample, need,
+        )  # fmt: skip
+    if k < 0:
+        return Return("infeasible", t_depart=t0)
+    if cost[k] > guid.dv_budget_m_s:
+        return Return("dv", dv=float(cost[k]), t_depart=t0)
+    ta = float(t_arr[k])
+    t_hand = max(t0 + 1.0, ta - handover_s)
+    out = Return("ok", t_depart=t0, t_arrive=ta, t_handover=t_hand)
+    dv0 = mass.dv.get("return", 0.0)
+    burn = v1[k] - est[3:]
+    if not mass.burn(ctx, burn, "return", failed):
+        return Return("propellant", t_depart=t0)
+    r, v = craft_true[:3].copy(), craft_true[3:] + burn
+    t_mid = 0.5 * (t0 + t_hand)
+    seg = ctx.propagate(r, v, t0, t_mid - t0, dt_sample)
+    out.path.append(seg)
+    if seg.outcome == 1 or seg.t_end < t_mid - 1e-6:
+        out.status = "crashed"
+        return out
+    r, v = seg.states[-1, :3], seg.states[-1, 3:]
+    est, P = craft_fix(seg.states[-1], trk_cfg, rng)
+    v1b = ctx.plan(est[:3], ms[k, :3], ta - t_mid, bool(pro[k]), planner=False)
+    if v1b is not None:
+        burn = v1b - est[3:]
+        if not mass.burn(ctx, burn, "return", failed):
+            out.status = "propellant"
+            return out
+        v = v + burn
+    seg = ctx.propagate(r, v, t_mid, t_hand - t_mid, dt_sample)
+    out.path.append(seg)
+    if seg.outcome == 1 or seg.t_end < t_hand - 1e-6:
+        out.status = "crashed"
+        return out
+    out.craft_true = seg.states[-1].copy()
+    out.craft_est, out.craft_cov = craft_fix(out.craft_true, trk_cfg, rng)
+    out.dv = mass.dv.get("return", 0.0) - dv0
+    return out
+
+
+def _return_via_waypoint(
+    ctx: MissionContext,
+    craft_true: np.ndarray,
+    est: np.ndarray,
+    t0: float,
+    cfg: ReturnConfig,
+    guid: GuidanceConfig,
+    trk_cfg: TrackingConfig,
+    mass: CraftMassLedger,
+    rng: np.random.Generator,
+    handover_s: float,
+    failed: int,
+    dt_sample: float,
+    need: float,
+) -> Return:
+    """First leg of a two-leg return: climb to ``R_ms * r_hat`` (the mothership's orbit radius
+    above the craft's estimated position) on the cheapest clear arc, then the direct transfer
+    from there (:func:`return_transfer` with ``via_waypoint=False``)."""
+    R = ctx.scenario.mothership.orbit_radius_m
+    wp = est[:3] / np.linalg.norm(est[:3]) * R
+    tof = np.linspace(cfg.tof_min_s, 0.5 * cfg.tof_max_s, cfg.n_tof)
+    r1 = np.broadcast_to(est[:3], (tof.size, 3))
+    tgt = np.broadcast_to(np.r_[wp, 0.0, 0.0, 0.0], (tof.size, 6))
+    v1, _v2, status, _pro = lambert_both(ctx, est, r1, tgt, tof, planner=False)
+    cost = np.where(status == 0, np.linalg.norm(v1 - est[3:], axis=1), np.inf)
+    k = -1
+    for j in np.argsort(cost)[:8]:
+        if not np.isfinite(cost[j]):
+            break
+        if ctx.arc_clearance(est[:3], v1[j], t0, float(tof[j])) >= need:
             k = int(j)
             break
     if k < 0:
         return Return("infeasible", t_depart=t0)
-    if cost[k] > dv_left:
-        return Return("dv", dv=float(cost[k]), t_depart=t0)
-    out = Return("ok", t_depart=t0)
-    out.dv = fac * float(np.linalg.norm(v1[k] - craft[3:]))
-    t_mid = 0.5 * (t0 + t_arr[k])
-    seg = prov.propagate(craft[:3], v1[k], t0, t_mid - t0, dt_sample)
-    out.path.append(seg)
-    if seg.outcome != 0:
-        out.status = "crashed"
-        return out
-    r, v = seg.states[-1, :3], seg.states[-1, 3:]
-    v1b = correction(prov, r, v, ms[k, :3], t_arr[k] - t_mid, planner=False)
-    if v1b is not None:
-        out.dv += fac * float(np.linalg.norm(v1b - v))
-        v = v1b
-    seg = prov.propagate(r, v, t_mid, t_arr[k] - t_mid, dt_sample)
-    out.path.append(seg)
-    if seg.outcome != 0:
-        out.status = "crashed"
-        return out
-    end = seg.states[-1]
-    ms_k = ms[k]
-    # the arrival miss left by the truth model is nulled by the final approach (costing dv)
-    out.dv += fac * (
-        float(np.linalg.norm(ms_k[3:] - end[3:]))
-        + 2 * float(np.linalg.norm(ms_k[:3] - end[:3])) / 300.0
-    )
-    out.miss_m = float(np.linalg.norm(rng.standard_normal(3) * cfg.docking_sigma_m))
-    out.t_docked = float(t_arr[k] + 300.0)
-    out.docked = out.miss_m <= cfg.docking_tolerance_m
-    if out.dv > dv_left:
-        out.status = "dv"
+    if ctx.dv_factor() * cost[k] > guid.dv_budget_m_s:
+        return Return("dv", dv=float(ctx.dv_factor() * cost[k]), t_depart=t0)
+    dv0 = mass.dv.get("return", 0.0)
+    burn = v1[k] - est[3:]
+    if not mass.burn(ctx, burn, "return", failed):
+        return Return("propellant", t_depart=t0)
+    t1 = t0 + float(tof[k])
+    seg = ctx.propagate(craft_true[:3], craft_true[3:] + burn, t0, t1 - t0, dt_sample)
+    if seg.outcome == 1 or seg.t_end < t1 - 1e-6:
+        return Return("crashed", t_depart=t0, path=[seg])
+    out = return_transfer(
+        ctx, seg.states[-1], t1, cfg, guid, trk_cfg, mass, rng, handover_s, failed, dt_sample,
+        via_waypoint=False,
+    )  # fmt: skip
+    out.t_depart = t0
+    out.path.insert(0, seg)
+    out.dv = mass.dv.get("return", 0.0) - dv0
     return out
+
+
+@dataclass
+class Docking:
+    """Docking at the mothership and the sample transfer."""
+
+    docked: bool
+    reason: str
+    miss_m: float
+    dv: float
+    propellant_kg: float
+    t_docked: float
+    t_transferred: float
+    transferred: bool
+    model: str
+
+
+def docking_port_axis(ms_state: np.ndarray) -> np.ndarray:
+    """Outward axis of the mothership's docking port: nadir (towards the body), the side the
+    daughters come back from (a stated design choice)."""
+    r = np.asarray(ms_state[:3], float)
+    return -r / np.linalg.norm(r)
+
+
+def dock(
+    ctx: MissionContext,
+    ret: Return,
+    cfg: TerminalConfig,
+    ret_cfg: ReturnConfig,
+    mass: CraftMassLedger,
+    failed: int,
+    rng: np.random.Generator,
+) -> tuple[Docking, float]:
+    """Phase 6 (docking): :func:`ejecta.mission.terminal.simulate_docking` against the port of
+    the one mothership (its state function is the target truth; its own estimate is known to
+    1 mm / 0.01 mm/s, a cooperative target broadcasting its ephemeris), within the terminal
+    config's ``dock_tol_*``. Sample transfer: ``transfer_time_s`` after docking; it succeeds
+    when the craft is latched within tolerance with the sample aboard (the check). Returns the
+    docking and its closing speed at contact [m/s]."""
+    from ejecta.mission import terminal as term_mod
+
+    ms0 = ctx.mothership.state(ret.t_handover)
+    res = term_mod.simulate_docking(
+        t0_s=ret.t_handover,
+        craft_true=ret.craft_true,
+        craft_est=ret.craft_est,
+        craft_cov=ret.craft_cov,
+        target_true_fn=ctx.mothership.state,
+        target_est=ms0,
+        target_cov=np.diag([1e-6] * 3 + [1e-10] * 3),
+        port_axis=docking_port_axis(ms0),
+        mass=term_mod.CraftMass(mass.dry_kg, mass.propellant_kg, mass.sample_kg),
+        cfg=cfg.model_copy(update={"failed_thruster": failed}),
+        accel_fn=accel_function(ctx),
+        rng=rng,
+    )
+    mass.book("docking", res.propellant_kg, res.dv_m_s)
+    d = Docking(
+        docked=res.reached,
+        reason=res.reason,
+        miss_m=res.contact_offset_m,
+        dv=res.dv_m_s,
+        propellant_kg=res.propellant_kg,
+        t_docked=res.t_end_s,
+        t_transferred=res.t_end_s + ret_cfg.transfer_time_s,
+        transferred=bool(res.reached and mass.sample_kg > 0),
+        model="simulated",
+    )
+    return d, float(res.closing_speed_m_s)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, field_validator
 
 from ejecta.config import StrictModel
 
@@ -68,3 +68,13 @@ class NavRunConfig(StrictModel):
     seed: int = Field(0, ge=0)
     workers: int = Field(1, ge=1)
     scheduler: str | None = None
+
+    @field_validator("filter")
+    @classmethod
+    def _registered_filter(cls, name: str) -> str:
+        # checked when the scenario loads, not when the first run starts
+        from ejecta.nav.filters import FILTERS
+
+        if name not in FILTERS:
+            raise ValueError(f"unknown filter {name!r}; registered: {sorted(FILTERS)}")
+        return name

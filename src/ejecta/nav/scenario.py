@@ -2,8 +2,8 @@
 
 Spacecraft on a circular orbit; particle launched from the rotating surface. Point-mass truth
 (as in the paper) uses an RK4 integrator with 2 s steps (5e-7 m error over 10 h, checked against
-1 s steps); the polyhedral truth uses :func:`ejecta.dynamics.propagate` when that module is
-available, else scipy's DOP853 on the same gravity model.
+1 s steps); the polyhedral truth uses :func:`ejecta.dynamics.propagate`. The real v20 shape is
+read from ``$EJECTA_SHARED_DATA`` (see :func:`ejecta.shape.shared_shape_file`).
 """
 
 from __future__ import annotations
@@ -82,39 +82,17 @@ def launch_state(
 
 def _body_for(cfg: NavScenario) -> Any:
     from ejecta.body import Body
+    from ejecta.shape import V20_OBJ, shared_shape_file
 
     if cfg.shape == "v20":
-        from pathlib import Path
-
-        import ejecta
-
-        root = Path(ejecta.__file__).resolve().parents[3]
-        obj = (
-            root / "shared" / "data" / "bennu" / "g_12580mm_spc_obj_0000n00000_v020_noComments.obj"
-        )
-        return Body.from_obj(obj, units="km")
+        return Body.from_obj(shared_shape_file(V20_OBJ), units="km")
     return Body.default(cfg.body)
 
 
 def _propagate_field(body: Any, y0: np.ndarray, times: np.ndarray, gravity: str) -> np.ndarray:
-    try:
-        from ejecta.dynamics import propagate
+    from ejecta.dynamics import propagate
 
-        return np.asarray(propagate(body, y0[:3], y0[3:], times, gravity=gravity))
-    except (ImportError, AttributeError, TypeError):
-        from scipy.integrate import solve_ivp
-
-        g = body.gravity_model(gravity)
-
-        def rhs(t: float, y: np.ndarray) -> np.ndarray:
-            C = body.dcm_NB(t)
-            a_B = g.acceleration((C.T @ y[:3])[None, :])[0]
-            return np.r_[y[3:], C @ a_B]
-
-        sol = solve_ivp(
-            rhs, (times[0], times[-1]), y0, t_eval=times, method="DOP853", rtol=1e-10, atol=1e-9
-        )
-        return sol.y.T
+    return np.asarray(propagate(body, y0[:3], y0[3:], times, gravity=gravity))
 
 
 def make_truth(cfg: NavScenario) -> Truth:

@@ -8,7 +8,6 @@ paper scenario; the result is one row per point.
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 import pandas as pd
@@ -44,17 +43,14 @@ def observability_study(
     seed: int = 0,
     filter: str | None = None,
     points: list[tuple[str, str, dict[str, Any]]] | None = None,
-    out: str | Path | None = None,
 ) -> pd.DataFrame:
     """Run the study; one row per point with convergence and accuracy figures.
 
     Columns: group, label, runs, converged_fraction, median_convergence_h (particle 1-sigma
     RSS position below the scenario's threshold, 2 m), final rms position errors of spacecraft
     and particle [m], final rms particle velocity error [mm/s], anees, lost_runs.
-    Writes ``study.parquet`` and ``study.json`` into ``out`` when given.
+    (:func:`ejecta.app.nav.run_study` writes it to a results folder.)
     """
-    from ejecta.results import write_manifest, write_table
-
     rows = []
     for group, label, changes in points or STUDY_POINTS:
         scen = NavScenario(**changes)
@@ -74,19 +70,4 @@ def observability_study(
                 "lost_runs": s["lost_runs"],
             }
         )
-    df = pd.DataFrame(rows)
-    if out is not None:
-        out = Path(out)
-        write_table(df, out / "study.parquet")
-        (out / "study.json").write_text(df.to_json(orient="records", indent=2))
-        write_manifest(
-            out,
-            seed=seed,
-            config={
-                "runs": runs,
-                "filter": filter or DEFAULT_FILTER,
-                "points": [(g, lab, str(c)) for g, lab, c in points or STUDY_POINTS],
-            },
-            command="nav study",
-        )
-    return df
+    return pd.DataFrame(rows)

@@ -18,12 +18,15 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.patches import Patch  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from ejecta.environment.analysis import (  # noqa: E402
     landing_latitude_histogram,
     mass_redeposition,
     observed_per_day,
 )
+from ejecta.stats import wilson_interval  # noqa: E402
 
 __all__ = [
     "fig_flight_times",
@@ -62,6 +65,7 @@ def fig_launch_statistics(table: pd.DataFrame) -> Figure:
             label=f"mean {per_day['launched'].mean():.1f}/day",
         )
     a2.set_xlabel("day")
+    a2.xaxis.set_major_locator(MaxNLocator(integer=True))
     a2.set_ylabel("particles launched")
     a2.legend()
     preset = table["preset"].iloc[0] if len(table) else "?"
@@ -93,21 +97,29 @@ def fig_outcomes(table: pd.DataFrame, literature: dict[str, float] | None = None
     fig, ax = plt.subplots(figsize=(6, 4), layout="constrained")
     names = list(_COLORS)
     n = max(len(table), 1)
-    model = [float((table["outcome"] == o).sum()) / n for o in names]
+    counts = np.array([float((table["outcome"] == o).sum()) for o in names])
+    model = counts / n
+    lo, hi = wilson_interval(counts, len(table))
     x = np.arange(len(names))
-    ax.bar(x - 0.2, model, 0.4, color=[_COLORS[o] for o in names], label="model")
     ax.bar(
-        x + 0.2,
-        [lit[o] for o in names],
+        x - 0.2,
+        model,
         0.4,
-        color="none",
-        edgecolor="k",
-        hatch="//",
-        label="Chesley et al. 2020",
+        color=[_COLORS[o] for o in names],
+        yerr=np.vstack([model - lo, hi - model]),
+        capsize=4,
+    )
+    ax.bar(x + 0.2, [lit[o] for o in names], 0.4, color="none", edgecolor="k", hatch="//")
+    # the model's bars carry the outcome colours of every other figure, so the legend shows
+    # what a bar is, not one outcome's colour
+    ax.legend(
+        handles=[
+            Patch(facecolor="0.55", label=f"model, n = {len(table)} (95% Wilson interval)"),
+            Patch(facecolor="none", edgecolor="k", hatch="//", label="Chesley et al. 2020"),
+        ]
     )
     ax.set_xticks(x, names)
     ax.set_ylabel("fraction of particles")
-    ax.legend()
     return fig
 
 
@@ -131,8 +143,10 @@ def fig_observed_per_day(table: pd.DataFrame) -> Figure:
             label=f"launched mean {d['launched'].mean():.1f}/day",
         )
     ax.set_xlabel("day")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_ylabel("particles")
-    ax.legend()
+    # above the axes: inside, the legend covered the tallest bars
+    ax.legend(loc="lower left", bbox_to_anchor=(0.0, 1.01), ncol=2, fontsize=8, frameon=False)
     return fig
 
 
@@ -157,10 +171,19 @@ def fig_landing_latitudes(table: pd.DataFrame, bin_deg: float = 10.0) -> Figure:
     a2.legend()
     m = mass_redeposition(table)
     lab = [f"{lo:.0f}-{hi:.0f}" for lo, hi in zip(m["abs_lat_lo"], m["abs_lat_hi"], strict=True)]
-    a3.bar(lab, m["net_per_area_kg"], color=np.where(m["net_kg"] > 0, "tab:green", "tab:red"))
+    # gain / loss colours kept apart from the outcome palette (green = orbit, red = escape)
+    gain = (m["net_kg"] > 0).to_numpy()
+    a3.bar(lab, m["net_per_area_kg"], color=np.where(gain, "tab:cyan", "tab:brown"))
+    a3.legend(
+        handles=[
+            Patch(color="tab:cyan", label="gains mass"),
+            Patch(color="tab:brown", label="loses"),
+        ],
+        fontsize=8,
+    )
     a3.axhline(0, color="k", lw=0.8)
     a3.set_xlabel("|latitude| band [deg]")
-    a3.set_ylabel("net mass landed - launched per area [kg]")
+    a3.set_ylabel("net mass landed - launched\nper fraction of sphere area [kg]")
     a3.set_title("equatorward" if m.attrs.get("equatorward") else "not clearly equatorward")
     return fig
 
@@ -191,7 +214,11 @@ def fig_trajectories(
     table : DataFrame, optional
         Population table for the landing-site panel.
     """
-    fig, axes = plt.subplots(1, 3, figsize=(15, 5), layout="constrained")
+    # Square data panels need their height: equal aspect inside a too-short constrained
+    # layout pushed the titles out of the top of the figure.
+    fig, axes = plt.subplots(
+        1, 3, figsize=(15, 5.6), layout="constrained", gridspec_kw={"width_ratios": [1, 1, 1.3]}
+    )
     v = _shape_outline(body)
     r = float(getattr(body.shape, "max_radius", 300.0))
     for ax, (i, j, name) in zip(axes[:2], ((0, 1, "x-y (pole view)"), (0, 2, "x-z")), strict=True):
@@ -208,11 +235,11 @@ def fig_trajectories(
                 color=_COLORS.get(str(outcome[k]), "k"),
                 alpha=0.8,
             )
-        ax.set_aspect("equal")
         lim = 4.0 * r
         ax.set_xlim(-lim, lim)
         ax.set_ylim(-lim, lim)
-        ax.set_title(f"body-fixed trajectories, {name} [m]")
+        ax.set_box_aspect(1.0)
+        ax.set_title(f"body-fixed, {name} [m]", fontsize=10)
     ax = axes[2]
     if table is not None:
         land = table.dropna(subset=["land_lat_deg"])

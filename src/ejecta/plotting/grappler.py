@@ -29,6 +29,22 @@ _GL_OK: bool | None = None
 STATE_NAMES = ("approach", "deploy", "close", "hold", "check", "captured", "failed")
 
 
+#: Axis labels of the sweep columns (the column names carry their unit after the last "_").
+AXIS_LABELS = {
+    "offset_m": "lateral offset [mm]",
+    "spin_rad_s": "spin rate [rad/s]",
+    "rel_speed_m_s": "closing speed [m/s]",
+    "diameter_m": "rock diameter [m]",
+    "tilt_rad": "spin-axis tilt [rad]",
+    "misalign_deg": "spin-axis misalignment [deg]",
+    "drive_speed_rad_s": "drive speed [rad/s]",
+}
+
+
+def _label(col: str) -> str:
+    return AXIS_LABELS.get(col, col.replace("_", " "))
+
+
 def success_map(
     df: pd.DataFrame,
     x: str = "offset_m",
@@ -64,10 +80,10 @@ def success_map(
         )
         ax.set_xticks(range(xs.size), [f"{v * xscale:g}" for v in xs])
         ax.set_yticks(range(ys.size), [f"{v:g}" for v in ys])
-        ax.set_xlabel("lateral offset [mm]" if x == "offset_m" else x)
-        ax.set_ylabel(y.replace("_", " "))
+        ax.set_xlabel(_label(x))
+        ax.set_ylabel(_label(y))
         if v is not None:
-            ax.set_title(f"{facet} = {v:g}")
+            ax.set_title(f"{_label(facet).split(' [')[0]} = {v:g}")
     if im is not None:
         fig.colorbar(im, ax=axes[0].tolist(), label="capture fraction")
     fig.suptitle(title)
@@ -111,10 +127,24 @@ def _draw_state(ax: Any, gm: Any, d: mujoco.MjData, title: str) -> None:
     ax.set_ylim(-lim, lim)
     ax.set_zlim(-0.2 * lim, 1.8 * lim)
     ax.set_box_aspect((1, 1, 1))
+    # scale bar along x at the foot of the panel: 3D axes carry no ticks
+    bar = _nice_length(0.8 * lim)
+    x0, y0, z0 = -0.9 * lim, -0.9 * lim, -0.15 * lim
+    ax.plot([x0, x0 + bar], [y0, y0], [z0, z0], color="k", lw=2)
+    ax.text(x0, y0, z0 + 0.08 * lim, f"{bar * 1e3:g} mm", fontsize=7)
     ax.set_title(title, fontsize=9)
     ax.set_xticks([])
     ax.set_yticks([])
     ax.set_zticks([])
+
+
+def _nice_length(x: float) -> float:
+    """The largest 1, 2 or 5 x 10^k not above ``x`` (a scale-bar length) [m]."""
+    k = np.floor(np.log10(x))
+    for m in (5.0, 2.0, 1.0):
+        if m * 10**k <= x:
+            return float(m * 10**k)
+    return float(10**k)
 
 
 def _state_at(gm: Any, qpos: np.ndarray, d: mujoco.MjData | None = None) -> mujoco.MjData:
@@ -176,8 +206,12 @@ def render_frames(gm: Any, log: dict[str, np.ndarray], n_frames: int = 6) -> lis
     return frames
 
 
-def time_history_figure(log: dict[str, np.ndarray]) -> Figure:
-    """Contact force on the rock, drive torques, relative rate and state against time."""
+def time_history_figure(log: dict[str, np.ndarray], sim_time_s: float | None = None) -> Figure:
+    """Contact force on the rock, drive torques, relative rate and state against time.
+
+    ``sim_time_s`` (the capture's total simulated time) marks the caging test that follows the
+    logged sequence: its pull checks are simulated but not logged step by step.
+    """
     t = log["t"]
     fig, axes = plt.subplots(4, 1, figsize=(7, 8), sharex=True, constrained_layout=True)
     axes[0].plot(t, log["force_total"], label="total")
@@ -191,6 +225,19 @@ def time_history_figure(log: dict[str, np.ndarray]) -> Figure:
     axes[3].plot(t, log["state"], drawstyle="steps-post")
     axes[3].set_yticks(range(len(STATE_NAMES)), STATE_NAMES, fontsize=8)
     axes[3].set_xlabel("time [s]")
+    if sim_time_s is not None and t.size and sim_time_s > t[-1] * (1 + 1e-6):
+        for ax in axes:
+            ax.axvspan(t[-1], sim_time_s, color="0.92")
+        axes[0].text(
+            0.5 * (t[-1] + sim_time_s),
+            0.5,
+            "caging test\n(pull checks,\nnot logged)",
+            transform=axes[0].get_xaxis_transform(),
+            ha="center",
+            va="center",
+            fontsize=8,
+        )
+        axes[3].set_xlim(0.0, sim_time_s)
     return fig
 
 
@@ -220,7 +267,11 @@ def write_animation(
 
 
 def save_capture_figures(
-    gm: Any, log: dict[str, np.ndarray], out: str | Path, animation: bool = False
+    gm: Any,
+    log: dict[str, np.ndarray],
+    out: str | Path,
+    animation: bool = False,
+    sim_time_s: float | None = None,
 ) -> list[Path]:
     """Write the sequence images, the time history and optionally the GIF; return the paths."""
     out = Path(out)
@@ -241,7 +292,7 @@ def save_capture_figures(
     fig.savefig(p, dpi=110)
     plt.close(fig)
     files.append(p)
-    fig = time_history_figure(log)
+    fig = time_history_figure(log, sim_time_s)
     p = out / "time_history.png"
     fig.savefig(p, dpi=110)
     plt.close(fig)
@@ -249,3 +300,41 @@ def save_capture_figures(
     if animation:
         files.append(write_animation(gm, log, out / "capture.gif"))
     return files
+
+
+def capture_vs_mass(table: pd.DataFrame, shipped_mass_kg: float | None = None) -> Figure:
+    """Capture fraction (with Wilson 95 % bars) against grappler mass, one point per design.
+
+    Parameters
+    ----------
+    table : DataFrame
+        ``ejecta.grappler.search.run_search`` output: ``mass_kg``, ``capture``, ``capture_lo``,
+        ``capture_hi``, ``feasible``.
+    shipped_mass_kg : float, optional
+        Mass of the shipped family member for the same slot (vertical line).
+    """
+    fig, ax = plt.subplots(figsize=(5.5, 4.0), constrained_layout=True)
+    t = table.dropna(subset=["capture"]) if "capture" in table else table.iloc[:0]
+    for feas, colour, label in ((True, "tab:blue", "feasible"), (False, "tab:grey", "infeasible")):
+        sub = t[t["feasible"] == feas]
+        if len(sub):
+            err = np.vstack(
+                [sub["capture"] - sub["capture_lo"], sub["capture_hi"] - sub["capture"]]
+            )
+            ax.errorbar(
+                sub["mass_kg"] * 1000,
+                sub["capture"],
+                yerr=err,
+                fmt="o",
+                color=colour,
+                label=label,
+                capsize=2,
+            )
+    if shipped_mass_kg is not None:
+        ax.axvline(shipped_mass_kg * 1000, color="tab:red", ls="--", label="shipped member")
+    ax.set_xlabel("grappler mass [g]")
+    ax.set_ylabel("capture fraction (slot contacts)")
+    ax.set_ylim(-0.05, 1.05)
+    ax.legend(fontsize=8)
+    ax.set_title("design search: capture vs mass")
+    return fig

@@ -14,30 +14,19 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.ticker import NullFormatter  # noqa: E402
+
+from ejecta.stats import wilson_interval  # noqa: E402
 
 PHASE_DV = {
+    "separation": "dv_separation_m_s",
     "intercept": "dv_intercept_m_s",
     "mid-course": "dv_midcourse_m_s",
     "terminal": "dv_terminal_m_s",
     "return": "dv_return_m_s",
+    "docking": "dv_docking_m_s",
     "total": "dv_total_m_s",
 }
-
-
-def wilson_interval(k: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion k/n (Wilson 1927, JASA 22:209).
-
-    Returns ``(low, high)``; ``(0, 1)`` when n = 0. Default z: 95 % two-sided.
-    """
-    if n < 0 or k < 0 or k > n:
-        raise ValueError(f"need 0 <= k <= n, got k={k}, n={n}")
-    if n == 0:
-        return 0.0, 1.0
-    p = k / n
-    den = 1 + z * z / n
-    centre = (p + z * z / (2 * n)) / den
-    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return max(0.0, centre - half), min(1.0, centre + half)
 
 
 def fig_failure_reasons(df: pd.DataFrame, reasons: tuple[str, ...]) -> Figure:
@@ -51,6 +40,25 @@ def fig_failure_reasons(df: pd.DataFrame, reasons: tuple[str, ...]) -> Figure:
         ax.text(c, i, f" {c}", va="center")
     ax.set_xlabel("attempts")
     ax.set_title(f"Outcome of {len(df)} attempts")
+    return fig
+
+
+def fig_failure_budget(budget: pd.DataFrame) -> Figure:
+    """Waterfall of the failure budget: attempts left after each stage (launched -> ... ->
+    docked), and the loss at each step (``budget`` from
+    :func:`ejecta.mission.analysis.failure_budget`)."""
+    fig, ax = plt.subplots(figsize=(7, 3.6), layout="constrained")
+    n = budget["attempts"].to_numpy()
+    x = np.arange(len(n))
+    ax.bar(x, n, color="tab:blue", label="remaining")
+    lost = np.r_[0, n[:-1] - n[1:]]
+    ax.bar(x, lost, bottom=n, color="tab:red", alpha=0.6, label="lost at this stage")
+    for i, v in enumerate(n):
+        ax.text(i, v, f"{v}", ha="center", va="bottom", fontsize=8)
+    ax.set_xticks(x, budget["stage"], rotation=20)
+    ax.set_ylabel("attempts")
+    ax.set_title("Failure budget")
+    ax.legend(fontsize=8)
     return fig
 
 
@@ -122,8 +130,11 @@ def fig_success_vs(df: pd.DataFrame) -> Figure:
         for xm, n in zip(mid[has], b["n"][has], strict=True):
             ax.annotate(f"n={n}", (xm, 1.02), ha="center", fontsize=7)
         ax.set_xscale("log")
+        # plain numbers at the bin centres: log-axis minor labels ("2x10^0") ran into each other
+        ax.set_xticks(mid[has], [f"{v:.2g}" for v in mid[has]])
+        ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_ylim(-0.02, 1.1)
-        ax.set_xlabel(label)
+        ax.set_xlabel(label + " (bin centre)")
         ax.set_ylabel("success rate")
     fig.suptitle("Success against particle speed and size")
     return fig
@@ -138,8 +149,13 @@ def fig_per_week(summary: pd.DataFrame, note: str = "") -> Figure:
     axes[0].set_ylabel("samples / week")
     axes[1].bar(x, 1000 * summary["sample_mass_per_week_kg"], color="tab:orange")
     axes[1].set_ylabel("sample mass / week [g]")
+    nothing = len(summary) == 0 or not float(np.nanmax(summary["samples_per_week"])) > 0.0
     for ax in axes:
         ax.set_xticks(x, summary["variant"], rotation=20)
+        if nothing:
+            # say so on a readable axis instead of an empty +-0.04 one
+            ax.set_ylim(0.0, 1.0)
+            ax.text(0.5, 0.5, "no samples returned", transform=ax.transAxes, ha="center")
     fig.suptitle("Samples returned per week" + (f"\n{note}" if note else ""), fontsize=10)
     return fig
 
@@ -163,7 +179,7 @@ def fig_timeline(row: dict[str, Any] | pd.Series, t_end_flight: float | None = N
         for name, c in TIMELINE
         if c in row and np.isfinite(float(row[c]))
     ]
-    fig, ax = plt.subplots(figsize=(9, 2.8), layout="constrained")
+    fig, ax = plt.subplots(figsize=(9, 3.4), layout="constrained")
     colors = plt.cm.viridis(np.linspace(0, 0.9, max(len(pts), 2)))
     for i in range(len(pts) - 1):
         ax.barh(
@@ -180,14 +196,15 @@ def fig_timeline(row: dict[str, Any] | pd.Series, t_end_flight: float | None = N
     if t_end_flight is not None:
         te = (t_end_flight - t0) / 60.0
         ax.axvline(te, color="tab:red", ls="--", lw=1)
-        ax.annotate("particle flight ends", (te, -0.45), color="tab:red", fontsize=8, ha="center")
+        ax.annotate("particle flight ends", (te, -0.5), color="tab:red", fontsize=8, ha="center")
     ax.set_yticks([])
     ax.set_ylim(-0.6, 0.8)
     ax.set_xlabel("minutes after launch")
     outcome = "success" if bool(row["success"]) else f"failed: {row['failure_reason']}"
     ax.set_title(f"Attempt {int(row['attempt'])}: {outcome}")
     if len(pts) > 1:
-        ax.legend(loc="lower right", fontsize=7, ncol=3)
+        # below the axes: inside it covered the event labels
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.32), fontsize=7, ncol=3)
     return fig
 
 

@@ -13,6 +13,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.ticker import FormatStrFormatter, LogLocator, NullFormatter  # noqa: E402
 
 _AX = ("x", "y", "z")
 
@@ -132,12 +133,18 @@ def plot_consistency(history: pd.DataFrame, summary: dict[str, Any]) -> Figure:
         (axes[0], "nees", summary["anees_band"], f"ANEES (dof {summary['nees_dof']})"),
         (axes[1], "nis", summary["anis_band"], f"ANIS (dof {summary['nis_dof']})"),
     ):
-        ax.plot(t, g[col].mean().to_numpy(), lw=0.9)
+        ax.plot(t, g[col].mean().to_numpy(), lw=0.9, label="run average at each time")
+        ax.axhspan(band[0], band[1], color="C3", alpha=0.12, label="95% chi-square band")
         ax.axhline(band[0], color="C3", ls="--", lw=0.8)
         ax.axhline(band[1], color="C3", ls="--", lw=0.8)
         ax.set_ylabel(lab)
         ax.set_yscale("log")
+        # a narrow log range shows a single decade tick: label the minor ticks as well
+        ax.yaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+        ax.yaxis.set_major_formatter(FormatStrFormatter("%g"))
+        ax.yaxis.set_minor_formatter(NullFormatter())
         ax.grid(alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8)
     axes[1].set_xlabel("time [h]")
     axes[0].set_title(f"{summary['filter']}: {summary['runs']} runs, ANEES {summary['anees']:.2f}")
     fig.tight_layout()

@@ -118,7 +118,9 @@ def time_history_figure(results: Mapping[str, SimResult]) -> Figure:
     allocator); vertical lines mark the failure and its detection.
     """
     names = list(results)
-    fig, axes = plt.subplots(2 + len(names), 1, figsize=(8, 2.2 * (2 + len(names))), sharex=True)
+    fig, axes = plt.subplots(
+        2 + len(names), 1, figsize=(8, 2.2 * (2 + len(names))), sharex=True, layout="constrained"
+    )
     for name in names:
         r = results[name]
         h = r.history
@@ -130,7 +132,7 @@ def time_history_figure(results: Mapping[str, SimResult]) -> Figure:
         duty = r.on_time / dt
         t = r.history.t_s.to_numpy()[:-1]
         ax = axes[2 + k]
-        ax.imshow(
+        im = ax.imshow(
             duty.T,
             aspect="auto",
             origin="lower",
@@ -141,6 +143,7 @@ def time_history_figure(results: Mapping[str, SimResult]) -> Figure:
             interpolation="nearest",
         )
         ax.set_ylabel(f"{name}\nthruster")
+        fig.colorbar(im, ax=ax, pad=0.01, fraction=0.04, label="duty cycle")
     m0 = results[names[0]].metrics
     for ax in axes:
         if m0.get("failure_time_s") is not None:
@@ -150,5 +153,4 @@ def time_history_figure(results: Mapping[str, SimResult]) -> Figure:
     axes[1].set_ylabel("attitude error [deg]")
     axes[0].legend(loc="upper right", fontsize=8)
     axes[-1].set_xlabel("time [s]")
-    fig.tight_layout()
     return fig

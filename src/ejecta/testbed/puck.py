@@ -15,6 +15,7 @@ the puck and the reference over time, in table metres and relative to the refere
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -69,15 +70,8 @@ def _rot(th: float) -> np.ndarray:
     return np.array([[c, -s], [s, c]])
 
 
-def reference_trajectory(
-    field: ScaledField, r0: np.ndarray, v0: np.ndarray, t: np.ndarray, rtol: float = 1e-10
-) -> np.ndarray:
-    """Reference (T, 4) [x, y, vx, vy] in the table's (body-fixed at t = 0) axes.
-
-    Body-frame dynamics ``a = g(r) + w^2 r - 2 w x v`` when the table has the centrifugal term
-    built in; otherwise the inertial motion in the rotating field, expressed in inertial axes
-    (for a point mass the two coincide with the static field).
-    """
+def _reference_rhs(field: ScaledField) -> Callable[[float, np.ndarray], np.ndarray]:
+    """Right-hand side of the scaled orbital motion the table imitates (reference_trajectory)."""
     w = field.w
 
     def rhs(tt: float, y: np.ndarray) -> np.ndarray:
@@ -87,12 +81,24 @@ def reference_trajectory(
         elif field.point_mass or w == 0.0:
             a = field.gravity_body(r)
         else:
-            R = _rot(w * tt)
-            a = R @ field.gravity_body(R.T @ r)
+            rot = _rot(w * tt)
+            a = rot @ field.gravity_body(rot.T @ r)
         return np.concatenate([v, a])
 
+    return rhs
+
+
+def reference_trajectory(
+    field: ScaledField, r0: np.ndarray, v0: np.ndarray, t: np.ndarray, rtol: float = 1e-10
+) -> np.ndarray:
+    """Reference (T, 4) [x, y, vx, vy] in the table's (body-fixed at t = 0) axes.
+
+    Body-frame dynamics ``a = g(r) + w^2 r - 2 w x v`` when the table has the centrifugal term
+    built in; otherwise the inertial motion in the rotating field, expressed in inertial axes
+    (for a point mass the two coincide with the static field).
+    """
     sol = solve_ivp(
-        rhs,
+        _reference_rhs(field),
         (t[0], t[-1]),
         np.concatenate([r0, v0]),
         t_eval=t,
@@ -208,15 +214,49 @@ def simulate_puck(
     return out
 
 
+def landing_time(field: ScaledField, r0: np.ndarray, v0: np.ndarray) -> float:
+    """Time [table s] at which the reference path from (r0, v0) descends to the body radius.
+
+    The hop ends there: past it the reference would fly through the body (the point-mass field
+    is clamped inside it), which is not a trajectory the table can show.
+
+    Raises
+    ------
+    ValueError
+        If the path does not come back to the body radius within 5 local circular periods.
+    """
+    R = field.r_body_t
+    a = np.linalg.norm(field.gravity_body(r0))
+    period = 2 * np.pi * np.linalg.norm(r0) / np.sqrt(a * np.linalg.norm(r0))
+
+    def down(tt: float, y: np.ndarray) -> float:
+        return float(np.hypot(y[0], y[1]) - R)
+
+    down.terminal = True  # type: ignore[attr-defined]
+    down.direction = -1.0  # type: ignore[attr-defined]
+    sol = solve_ivp(
+        _reference_rhs(field),
+        (0.0, 5.0 * period),
+        np.concatenate([r0, v0]),
+        events=down,
+        rtol=1e-10,
+        atol=1e-12,
+    )
+    if not sol.t_events[0].size:
+        raise ValueError("the hop does not land within 5 periods: not a hop")
+    return float(sol.t_events[0][0])
+
+
 def case_initial_conditions(
     field: ScaledField, case: str, n_periods: float = 1.0
 ) -> tuple[np.ndarray, np.ndarray, float, np.ndarray | None]:
     """Initial state, duration and (intercept) target for a standard case, table units.
 
     ``orbit``: circular orbit at 2 body radii (speed from the local field), ``n_periods``
-    revolutions. ``hop``: from the surface at 1.05 body radii, 45 deg elevation at 0.6 of the
-    local circular speed. ``intercept``: from (2 R, 0) to the point 2.2 R at 100 deg, in a
-    quarter of the 2 R orbit period (initial velocity by shooting on the reference).
+    revolutions. ``hop``: from 1.05 body radii, 45 deg elevation at 0.6 of the local circular
+    speed, until it lands (returns to the body radius, :func:`landing_time`). ``intercept``:
+    from (2 R, 0) to the point 2.2 R at 100 deg, in a quarter of the 2 R orbit period (initial
+    velocity by shooting on the reference).
     """
     R = field.r_body_t
     if case not in CASES:
@@ -233,8 +273,8 @@ def case_initial_conditions(
         a = np.linalg.norm(field.gravity_body(r0))
         v = 0.6 * np.sqrt(a * 1.05 * R)
         el = np.radians(45.0)
-        T = 2 * np.pi * 1.05 * R / np.sqrt(a * 1.05 * R)
-        return r0, v * np.array([np.sin(el), np.cos(el)]), 0.6 * T, None
+        v0 = v * np.array([np.sin(el), np.cos(el)])
+        return r0, v0, landing_time(field, r0, v0), None
     r0 = np.array([2.0 * R, 0.0])
     a = np.linalg.norm(field.gravity_body(r0))
     T = 2 * np.pi * 2.0 * R / np.sqrt(a * 2 * R)
@@ -266,6 +306,11 @@ def run_case(
     r0, v0, t_end, target = case_initial_conditions(field, case)
     if not duration_factor > 0:
         raise ValueError(f"duration_factor must be > 0, got {duration_factor}")
+    if case == "hop" and duration_factor > 1.0:
+        raise ValueError(
+            f"duration_factor must be <= 1 for the hop (it ends when it lands), "
+            f"got {duration_factor}"
+        )
     if target is None:
         t_end *= duration_factor
     t = np.linspace(0.0, t_end, n_out)
@@ -297,11 +342,6 @@ def run_case(
     err = np.linalg.norm(puck[:, :2] - ref[:, :2], axis=1)
     rad = np.linalg.norm(ref[:, :2], axis=1)
     scale = float(np.nanmean(rad))
-    if case == "hop":
-        # A hop ends when it lands again: compare up to the reference's return to the surface.
-        landed = np.flatnonzero((rad < field.r_body_t * 1.0) & (t > 0.05 * t_end))
-        if landed.size:
-            err[landed[0] :] = np.nan
     a_ref = np.array([np.linalg.norm(field.gravity_body(r)) for r in ref[:, :2]])
     vmag = np.linalg.norm(ref[:, 2:], axis=1)
     # Coriolis is what the static table misses in the body frame; in the inertial frame it
@@ -332,6 +372,8 @@ def run_case(
         "rel_err_max": float(np.nanmax(err) / scale),
         "rel_err_final": float(err[ok][-1] / scale),
         "reference_mean_radius_m": scale,
+        # The reference stays outside the body (the hop ends at its landing time).
+        "min_radius_over_body": float(np.nanmin(rad) / field.r_body_t),
         "coriolis_ratio_max": float(np.nanmax(cor)),
         "body_rotation_during_case_deg": float(np.degrees(field.w * t_end)),
         "curvature_ratio_max": float(np.nanmax(q)),

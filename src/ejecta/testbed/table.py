@@ -142,9 +142,10 @@ class TableDesign:
         return -((self.g + q) / (1.0 + s2))[:, None] * grad
 
     # ------------------------------------------------------------------ export
-    def save(self, out_dir: str | Path, figure: bool = True) -> dict[str, Path]:
+    def save(self, out_dir: str | Path) -> dict[str, Path]:
         """Write ``height.npy``, ``height.csv`` (x, y, z in mm), ``table.stl``, ``design.json``
-        (params + metrics) and ``table.png`` into ``out_dir``."""
+        (params + metrics) and ``fields.npz`` into ``out_dir`` (the figure:
+        :func:`ejecta.app.testbed.design_and_write`)."""
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         paths = {
@@ -175,11 +176,6 @@ class TableDesign:
         paths["json"].write_text(
             json.dumps({"params": self.params, "metrics": self.metrics}, indent=2)
         )
-        if figure:
-            from ejecta.plotting.testbed import table_figure
-
-            paths["png"] = out / "table.png"
-            table_figure(self).savefig(paths["png"], dpi=110)
         return paths
 
     @classmethod
@@ -279,6 +275,10 @@ def _target_field(
     return a, inside, info
 
 
+#: Fewest machining steps the surface relief may span; below, rounding flattens the table.
+MIN_MACHINING_STEPS = 20
+
+
 def design_table(
     body: str | Any = "bennu",
     *,
@@ -357,6 +357,14 @@ def design_table(
     s = -k[..., None] * ahat
     h = integrate_slope(s[..., 0], s[..., 1], x[1] - x[0])
     h_exact = h.copy()
+    relief = float(h_exact.max() - h_exact.min())
+    if machining_m > 0 and relief < MIN_MACHINING_STEPS * machining_m:
+        # Rounded to the machining resolution such a surface is (nearly) a flat table.
+        raise ValueError(
+            f"the surface relief {relief:.3g} m is below {MIN_MACHINING_STEPS} machining steps "
+            f"(machining_m = {machining_m:.3g} m): the machined table would be flat; use a "
+            f"smaller scale (body metres per table metre, now {scale:.3g}) or a finer machining_m"
+        )
     if machining_m > 0:
         h = np.round(h / machining_m) * machining_m
     # Small-slope design for comparison: grad h = -a_t / g.

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import linprog
 
+from ejecta.config import UnknownNameError
 from ejecta.core.thrusters import lp_box
 from ejecta.thrusters.analysis import SPAN_TOL, matrix_rank, positive_null_vector
 from ejecta.thrusters.geometry import ThrusterSet, _failed_indices
@@ -172,7 +173,7 @@ def make_allocator(
 ) -> Allocator:
     """Instantiate ``ALLOCATORS[name]`` for ``layout`` with ``failed`` thrusters removed."""
     if name not in ALLOCATORS:
-        raise KeyError(f"unknown allocator {name!r}; known: {sorted(ALLOCATORS)}")
+        raise UnknownNameError(f"unknown allocator {name!r}; known: {sorted(ALLOCATORS)}")
     return ALLOCATORS[name](layout, failed)
 
 

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from ejecta.config import UnknownNameError
 from ejecta.core.thrusters import layout_columns
 
 BUS_SHAPES = ("sphere", "box")
@@ -253,6 +254,11 @@ class ThrusterSet:
             data = json.loads(path.read_text())
         except json.JSONDecodeError as err:
             raise ValueError(f"layout file {path} is not valid JSON: {err}") from None
+        if not isinstance(data, dict):
+            raise ValueError(
+                f"layout file {path} must hold a JSON object with positions, directions, "
+                f"max_thrust and bus_radius, got a JSON {type(data).__name__}"
+            )
         return cls.from_dict(data, name=data.get("name", path.stem))
 
     def to_json(self, path: str | Path, metrics: dict[str, Any] | None = None) -> Path:
@@ -314,7 +320,7 @@ def load_layout(name: str) -> ThrusterSet:
         return ThrusterSet.from_toml(p)
     names = available_layouts()
     if name not in names:
-        raise KeyError(f"unknown layout {name!r}; shipped layouts: {names}")
+        raise UnknownNameError(f"unknown layout {name!r}; shipped layouts: {names}")
     root = resources.files("ejecta") / "data" / LAYOUT_DIR / f"{name}.json"
     data = json.loads(root.read_text())
     return ThrusterSet.from_dict(data, name=name)

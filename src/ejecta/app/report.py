@@ -17,63 +17,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ejecta.mission.campaign import load_attempts
+from ejecta.mission.analysis import failure_budget, representative_attempt, weekly_estimate
+from ejecta.mission.campaign import load_attempts, read_campaign_manifest
 from ejecta.mission.phases import FAILURE_REASONS
-from ejecta.results import read_manifest
-
-
-def representative_attempt(df: pd.DataFrame) -> int:
-    """The attempt shown in detail: the successful one with median total Delta-v; without
-    successes, the attempt that got furthest along the timeline (latest recorded event)."""
-    ok = df[df["success"]]
-    if len(ok):
-        med = ok["dv_total_m_s"].median()
-        return int(ok.iloc[int(np.argmin(np.abs(ok["dv_total_m_s"].to_numpy() - med)))]["attempt"])
-    stages = [
-        "t_docked_s",
-        "t_contact_s",
-        "t_arrive_s",
-        "t_depart_s",
-        "t_converged_s",
-        "t_detect_s",
-    ]
-    for col in stages:
-        m = np.isfinite(df[col].to_numpy(dtype=float))
-        if m.any():
-            return int(df[m].iloc[0]["attempt"])
-    return int(df.iloc[0]["attempt"])
-
-
-def weekly_estimate(df: pd.DataFrame, scenario: Any) -> tuple[pd.DataFrame, str]:
-    """Samples per week from independent attempts: success rate x launches per week.
-
-    Launches per week come from the environment preset (the mean rate of ``sample_launches``
-    over 7 days). This ignores fleet occupancy (every daughter is free at every event), so it is
-    an upper bound; the days-of-activity mode (``ejecta mission days``) gives the real figure.
-    """
-    try:
-        from ejecta.environment import sample_launches
-
-        per_week = float(
-            len(sample_launches(scenario.environment.preset, 7.0, scenario.campaign.seed))
-        )
-    except ImportError:  # pragma: no cover - environment room absent
-        per_week = 26.0 * 7
-    p = float(df["success"].mean()) if len(df) else 0.0
-    mass = float(df.loc[df["success"], "sample_mass_kg"].mean()) if p > 0 else 0.0
-    summary = pd.DataFrame(
-        {
-            "variant": [f"campaign (fleet {scenario.fleet.size})"],
-            "samples_per_week": [p * per_week],
-            "samples_per_week_std": [0.0],
-            "sample_mass_per_week_kg": [p * per_week * mass],
-        }
-    )
-    note = (
-        f"upper bound: success rate x {per_week:.0f} launches/week, fleet never busy; "
-        "see `ejecta mission days`"
-    )
-    return summary, note
 
 
 def _table(rows: list[tuple[str, str]], css: str = "kv") -> str:
@@ -103,15 +49,19 @@ def write_report(
     import matplotlib.pyplot as plt
     import plotly.offline
 
-    from ejecta.mission.attempt import run_attempt
+    from ejecta.mission.attempt import PHASE_PHYSICS, run_attempt
     from ejecta.mission.config import scenario_from_dict
-    from ejecta.mission.providers import get_providers
+    from ejecta.mission.context import get_context
     from ejecta.plotting import mission as pm
 
     campaign_dir = Path(campaign_dir)
+    if not campaign_dir.is_dir():
+        raise FileNotFoundError(f"no campaign folder {campaign_dir}")
+    manifest = read_campaign_manifest(campaign_dir)
     out = Path(out_dir) if out_dir is not None else campaign_dir / "report"
+    if out.exists() and not out.is_dir():
+        raise NotADirectoryError(f"--out {out} is a file, not a folder")
     out.mkdir(parents=True, exist_ok=True)
-    manifest = read_manifest(campaign_dir)
     scen = scenario_from_dict(manifest["config"])
     df = load_attempts(campaign_dir)
     if df.empty:
@@ -119,7 +69,9 @@ def write_report(
     n, k = len(df), int(df["success"].sum())
     lo, hi = pm.wilson_interval(k, n)
 
+    budget = failure_budget(df)
     figs: dict[str, Any] = {
+        "failure_budget": pm.fig_failure_budget(budget),
         "failure_reasons": pm.fig_failure_reasons(df, FAILURE_REASONS),
         "dv_phases": pm.fig_dv_phases(df),
         "success_vs_particle": pm.fig_success_vs(df),
@@ -151,7 +103,7 @@ def write_report(
         plt.close(fig)
 
     vertices = faces = None
-    body = get_providers(scen).body
+    body = get_context(scen).body
     if hasattr(body, "shape"):
         vertices = np.asarray(body.shape.vertices)
         faces = np.asarray(body.shape.faces)
@@ -210,6 +162,20 @@ particle and docked ({k}/{n}); Wilson 95% interval
             ]
         )
     }
+<h2>Failure budget</h2>
+<img src="failure_budget.png" alt="failure budget waterfall">
+<table id="failure-budget"><tr><th>stage</th><th>attempts</th><th>of launched</th>
+<th>of previous</th><th>meaning</th></tr>
+{
+        "".join(
+            f"<tr><td>{html.escape(r.stage)}</td><td>{r.attempts}</td>"
+            f"<td>{100 * r.of_launched:.1f}%</td><td>{100 * r.of_previous:.1f}%</td>"
+            f"<td>{html.escape(r.meaning)}</td></tr>"
+            for r in budget.itertuples()
+        )
+    }</table>
+<h2>What physics runs, per phase</h2>
+{_table(list(PHASE_PHYSICS))}
 <h2>Outcomes</h2>
 <img src="failure_reasons.png" alt="failure reasons">
 {_table([(str(r), str(c)) for r, c in reasons.items()])}

@@ -1,0 +1,353 @@
+"""Near-surface correction of the fast field: windowed closed-form facet terms (numba).
+
+The polyhedron potential splits exactly into one term per facet. By the divergence theorem
+(Werner & Scheeres 1997, CMDA 65:313, eqs. 5-11, before the edge terms of neighbouring facets
+are merged into the symmetric dyads E_e)
+
+    U(x) = sum_f U_f(x),   U_f = G rho / 2 * d_f * phi_f,
+    phi_f = int_f dS / |y - x| = sum_{k=0..2} (m_fk . r_k) L_k  -  d_f w_f,
+
+with r_k the vector from x to vertex k of facet f, d_f = n_f . r_0 the signed distance to the
+facet plane, m_fk the outward in-plane unit normal of edge k (vertex k -> k+1),
+L_k = ln((r_k + r_k+1 + e_k) / (r_k + r_k+1 - e_k)) and w_f the signed solid angle (as in
+:mod:`ejecta.core.polyhedron`). Its exact gradient is
+
+    grad U_f = G rho / 2 * [ -n_f phi_f + d_f (w_f n_f - sum_k m_fk L_k) ].
+
+Each U_f is analytic away from its own facet; all the non-smoothness of U at the surface
+(the kink of the potential, whose Laplacian jumps from 0 to -4 pi G rho, and the logarithmic
+edge and vertex terms at the facet scale) sits in the U_f of the facets there. The fast field
+therefore interpolates the *smooth remainder*
+
+    R(x) = U(x) - C(x),   C(x) = sum_f W_f(x) (U_f(x) - P_f(x)),
+
+on its B-spline grid and adds the local correction C back at evaluation, from the closed-form
+terms of the few facets near x. P_f is a smooth proxy of U_f: ``d_f / 2`` times the facet's
+single layer computed with the degree-2 quadrature rule (3 points, Strang & Fix 1973) and the
+kernel 1/s replaced by the potential of a unit blob of density ~(1 - s^2/r_K^2)^3 (exactly 1/s
+beyond r_K by Newton's theorem, C^4 everywhere), so U_f - P_f is of quadrupole order (small)
+far from the facet, and P_f is smooth at the scale r_K = kappa h that the grid resolves. W_f is
+a partition-of-unity window in the distance s from the facet centroid: 1 for s <= a_f (a_f
+covers the facet plus h / 2 and every blob), 0 for s >= b_f = a_f + beta h, a quintic
+smoothstep in s^2 between (C^2). Then R = sum_f [(1 - W_f) U_f + W_f P_f] is smooth at the grid
+scale everywhere, inside the body and out, and C is exact: this is singularity subtraction
+with local near-field terms (the "precorrected" local interactions of Phillips & White 1997,
+IEEE TCAD 16(10):1059; partition-of-unity windows as in Ying, Biros & Zorin 2006, J. Comput.
+Phys. 219:247), applied to the closed-form polyhedron terms of Werner & Scheeres. No exact sum
+over the whole mesh is made at evaluation; the surface is the mesh itself, the same one the
+inside test and the impact events use.
+
+Kernel data items (appended to :mod:`ejecta.core.field_grid`'s):
+``(ns_ptr, ns_start, ns_facets, cent, a2, b2, emn, elen, quad, area, inv_rk)``: ns_ptr
+(nx-1, ny-1, nz-1) int64 cell -> list (-1: none), ns_start (M+1,) int64, ns_facets (K,) int32
+the facets whose window reaches the cell, cent (F,3) centroids [m], a2 / b2 (F,) the squared
+window radii [m^2], emn (F,3,3) the outward in-plane edge normals, elen (F,3) edge lengths [m],
+quad (F,3,3) the quadrature points [m], area (F,) [m^2], inv_rk the inverse blob radius [1/m].
+"""
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def _window(s2: float, a2: float, b2: float) -> tuple:
+    """W(s^2) and dW/d(s^2): 1 below a2, 0 above b2, quintic smoothstep in s^2 between."""
+    if s2 <= a2:
+        return 1.0, 0.0
+    t = (s2 - a2) / (b2 - a2)
+    st = t * t * t * (10.0 - 15.0 * t + 6.0 * t * t)
+    ds = 30.0 * t * t * (1.0 - t) * (1.0 - t) / (b2 - a2)
+    return 1.0 - st, -ds
+
+
+@njit(cache=True, fastmath=True)
+def _facet_term(
+    r: np.ndarray,
+    f: int,
+    verts: np.ndarray,
+    faces: np.ndarray,
+    fnorm: np.ndarray,
+    emn: np.ndarray,
+    elen: np.ndarray,
+) -> tuple:
+    """(U_f, dU_f/dx, dU_f/dy, dU_f/dz) / (G rho) of facet f at r [m^2, m] (no allocation)."""
+    i0 = faces[f, 0]
+    i1 = faces[f, 1]
+    i2 = faces[f, 2]
+    x0 = verts[i0, 0] - r[0]
+    y0 = verts[i0, 1] - r[1]
+    z0 = verts[i0, 2] - r[2]
+    x1 = verts[i1, 0] - r[0]
+    y1 = verts[i1, 1] - r[1]
+    z1 = verts[i1, 2] - r[2]
+    x2 = verts[i2, 0] - r[0]
+    y2 = verts[i2, 1] - r[1]
+    z2 = verts[i2, 2] - r[2]
+    n0 = math.sqrt(x0 * x0 + y0 * y0 + z0 * z0)
+    n1 = math.sqrt(x1 * x1 + y1 * y1 + z1 * z1)
+    n2 = math.sqrt(x2 * x2 + y2 * y2 + z2 * z2)
+    nx, ny, nz = fnorm[f, 0], fnorm[f, 1], fnorm[f, 2]
+    d = nx * x0 + ny * y0 + nz * z0
+    # Solid angle (Van Oosterom & Strackee 1983).
+    num = x0 * (y1 * z2 - z1 * y2) + y0 * (z1 * x2 - x1 * z2) + z0 * (x1 * y2 - y1 * x2)
+    den = (
+        n0 * n1 * n2
+        + n0 * (x1 * x2 + y1 * y2 + z1 * z2)
+        + n1 * (x2 * x0 + y2 * y0 + z2 * z0)
+        + n2 * (x0 * x1 + y0 * y1 + z0 * z1)
+    )
+    w = 2.0 * math.atan2(num, den)
+    e0 = elen[f, 0]
+    e1 = elen[f, 1]
+    e2 = elen[f, 2]
+    s = n0 + n1
+    l0 = math.log((s + e0) / (s - e0))
+    s = n1 + n2
+    l1 = math.log((s + e1) / (s - e1))
+    s = n2 + n0
+    l2 = math.log((s + e2) / (s - e2))
+    m0x, m0y, m0z = emn[f, 0, 0], emn[f, 0, 1], emn[f, 0, 2]
+    m1x, m1y, m1z = emn[f, 1, 0], emn[f, 1, 1], emn[f, 1, 2]
+    m2x, m2y, m2z = emn[f, 2, 0], emn[f, 2, 1], emn[f, 2, 2]
+    phi = (
+        (m0x * x0 + m0y * y0 + m0z * z0) * l0
+        + (m1x * x1 + m1y * y1 + m1z * z1) * l1
+        + (m2x * x2 + m2y * y2 + m2z * z2) * l2
+        - d * w
+    )
+    sx = m0x * l0 + m1x * l1 + m2x * l2
+    sy = m0y * l0 + m1y * l1 + m2y * l2
+    sz = m0z * l0 + m1z * l1 + m2z * l2
+    c = d * w - phi
+    return 0.5 * d * phi, 0.5 * (nx * c - d * sx), 0.5 * (ny * c - d * sy), 0.5 * (nz * c - d * sz)
+
+
+@njit(cache=True, fastmath=True)
+def facet_term(
+    r: np.ndarray,
+    f: int,
+    verts: np.ndarray,
+    faces: np.ndarray,
+    fnorm: np.ndarray,
+    emn: np.ndarray,
+    elen: np.ndarray,
+    grad: np.ndarray,
+) -> float:
+    """Closed-form term U_f / (G rho) of facet f at r and its gradient (into ``grad``).
+
+    Returns U_f / (G rho) [m^2]; ``grad`` receives grad U_f / (G rho) [m] (module docstring).
+    """
+    u, gx, gy, gz = _facet_term(r, f, verts, faces, fnorm, emn, elen)
+    grad[0] = gx
+    grad[1] = gy
+    grad[2] = gz
+    return u
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def _blob(dx: float, dy: float, dz: float, inv_rk: float) -> tuple:
+    """K(s) = potential of a unit mass of density ~(1 - s^2/rk^2)^3 within s < rk (1/s beyond:
+    Newton's theorem) and K'(s)/s, at separation (dx, dy, dz) [m]; C^4 in space."""
+    s2 = dx * dx + dy * dy + dz * dz
+    u2 = s2 * inv_rk * inv_rk
+    if u2 >= 1.0:
+        inv_s = 1.0 / math.sqrt(s2)
+        return inv_s, -inv_s * inv_s * inv_s
+    k = inv_rk * (2.4609375 + u2 * (-3.28125 + u2 * (2.953125 + u2 * (-1.40625 + u2 * 0.2734375))))
+    dk = inv_rk * inv_rk * inv_rk * (-6.5625 + u2 * (11.8125 + u2 * (-8.4375 + u2 * 2.1875)))
+    return k, dk
+
+
+@njit(cache=True, fastmath=True)
+def _proxy_term(
+    r: np.ndarray,
+    f: int,
+    verts: np.ndarray,
+    faces: np.ndarray,
+    fnorm: np.ndarray,
+    quad: np.ndarray,
+    area: np.ndarray,
+    inv_rk: float,
+) -> tuple:
+    """(P_f, grad P_f) / (G rho) of facet f at r [m^2, m] (see :func:`proxy_term`)."""
+    i0 = faces[f, 0]
+    nx, ny, nz = fnorm[f, 0], fnorm[f, 1], fnorm[f, 2]
+    d = nx * (verts[i0, 0] - r[0]) + ny * (verts[i0, 1] - r[1]) + nz * (verts[i0, 2] - r[2])
+    kap = 0.0
+    gx = 0.0
+    gy = 0.0
+    gz = 0.0
+    for q in range(3):
+        dx = r[0] - quad[f, q, 0]
+        dy = r[1] - quad[f, q, 1]
+        dz = r[2] - quad[f, q, 2]
+        k, dk = _blob(dx, dy, dz, inv_rk)
+        kap += k
+        gx += dk * dx
+        gy += dk * dy
+        gz += dk * dz
+    w = area[f] / 3.0
+    kap *= w
+    return (
+        0.5 * d * kap,
+        0.5 * (-nx * kap + d * w * gx),
+        0.5 * (-ny * kap + d * w * gy),
+        0.5 * (-nz * kap + d * w * gz),
+    )
+
+
+@njit(cache=True, fastmath=True)
+def proxy_term(
+    r: np.ndarray,
+    f: int,
+    verts: np.ndarray,
+    faces: np.ndarray,
+    fnorm: np.ndarray,
+    quad: np.ndarray,
+    area: np.ndarray,
+    inv_rk: float,
+    grad: np.ndarray,
+) -> float:
+    """Smooth proxy P_f / (G rho) of facet f: d_f / 2 times the facet's single layer with the
+    kernel 1/s of each of its 3 quadrature points (degree-2 rule) replaced by a C^4 blob of
+    radius 1 / inv_rk [m]. Equals the far field of U_f / (G rho) to quadrupole order; gradient
+    into ``grad`` [m]."""
+    u, gx, gy, gz = _proxy_term(r, f, verts, faces, fnorm, quad, area, inv_rk)
+    grad[0] = gx
+    grad[1] = gy
+    grad[2] = gz
+    return u
+
+
+@njit(cache=True, fastmath=True)
+def correction_at(
+    r: np.ndarray,
+    c: int,
+    grho: float,
+    verts: np.ndarray,
+    faces: np.ndarray,
+    fnorm: np.ndarray,
+    ns_start: np.ndarray,
+    ns_facets: np.ndarray,
+    cent: np.ndarray,
+    a2: np.ndarray,
+    b2: np.ndarray,
+    emn: np.ndarray,
+    elen: np.ndarray,
+    quad: np.ndarray,
+    area: np.ndarray,
+    inv_rk: float,
+    out: np.ndarray,
+) -> float:
+    """Add grad C (3,) [m/s^2] of list c to ``out`` and return C [m^2/s^2] (module docstring)."""
+    u = 0.0
+    gx = 0.0
+    gy = 0.0
+    gz = 0.0
+    for q in range(ns_start[c], ns_start[c + 1]):
+        f = ns_facets[q]
+        dx = r[0] - cent[f, 0]
+        dy = r[1] - cent[f, 1]
+        dz = r[2] - cent[f, 2]
+        s2 = dx * dx + dy * dy + dz * dz
+        if s2 >= b2[f]:
+            continue
+        wf, dw = _window(s2, a2[f], b2[f])
+        ue, ex, ey, ez = _facet_term(r, f, verts, faces, fnorm, emn, elen)
+        up, px, py, pz = _proxy_term(r, f, verts, faces, fnorm, quad, area, inv_rk)
+        uf = ue - up
+        u += wf * uf
+        k = 2.0 * dw * uf
+        gx += wf * (ex - px) + k * dx
+        gy += wf * (ey - py) + k * dy
+        gz += wf * (ez - pz) + k * dz
+    out[0] += grho * gx
+    out[1] += grho * gy
+    out[2] += grho * gz
+    return grho * u
+
+
+@njit(cache=True, parallel=True)
+def correction_nodes(
+    p: np.ndarray,
+    ptr: np.ndarray,
+    cand: np.ndarray,
+    grho: float,
+    verts: np.ndarray,
+    faces: np.ndarray,
+    fnorm: np.ndarray,
+    cent: np.ndarray,
+    a2: np.ndarray,
+    b2: np.ndarray,
+    emn: np.ndarray,
+    elen: np.ndarray,
+    quad: np.ndarray,
+    area: np.ndarray,
+    inv_rk: float,
+    u: np.ndarray,
+) -> None:
+    """Correction C (N,) [m^2/s^2] at points p (N,3) with candidate facets cand[ptr[k]:ptr[k+1]]."""
+    for k in prange(p.shape[0]):
+        tmp = np.zeros(3)
+        u[k] = correction_at(
+            p[k],
+            k,
+            grho,
+            verts,
+            faces,
+            fnorm,
+            ptr,
+            cand,
+            cent,
+            a2,
+            b2,
+            emn,
+            elen,
+            quad,
+            area,
+            inv_rk,
+            tmp,
+        )
+
+
+@njit(cache=True, parallel=True)
+def facet_terms_batch(
+    p: np.ndarray,
+    f: int,
+    verts: np.ndarray,
+    faces: np.ndarray,
+    fnorm: np.ndarray,
+    emn: np.ndarray,
+    elen: np.ndarray,
+    u: np.ndarray,
+    g: np.ndarray,
+) -> None:
+    """U_f / (G rho) (N,) and its gradient (N,3) of one facet f at points p (N,3) (for tests)."""
+    for k in prange(p.shape[0]):
+        u[k] = facet_term(p[k], f, verts, faces, fnorm, emn, elen, g[k])
+
+
+def facet_geometry(verts: np.ndarray, faces: np.ndarray, fnorm: np.ndarray) -> tuple:
+    """Centroids (F,3) [m], circumradii about them (F,) [m], outward in-plane edge normals
+    (F,3,3), edge lengths (F,3) [m], the degree-2 quadrature points (F,3,3) [m] (barycentric
+    (2/3, 1/6, 1/6) and permutations; Strang & Fix 1973) and the areas (F,) [m^2] of a mesh
+    whose facets are counter-clockwise seen from outside (edge k: vertex k -> vertex k+1)."""
+    tri = verts[faces]  # (F, 3, 3)
+    cent = tri.mean(axis=1)
+    circ = np.linalg.norm(tri - cent[:, None, :], axis=2).max(axis=1)
+    ev = np.roll(tri, -1, axis=1) - tri  # edge k: v_{k+1} - v_k
+    elen = np.linalg.norm(ev, axis=2)
+    m = np.cross(ev, fnorm[:, None, :])
+    m /= np.linalg.norm(m, axis=2)[:, :, None]
+    quad = np.ascontiguousarray((3.0 * tri + tri.sum(axis=1)[:, None, :]) / 6.0)
+    area = 0.5 * np.linalg.norm(np.cross(ev[:, 0], -ev[:, 2]), axis=1)
+    return (
+        np.ascontiguousarray(cent),
+        circ,
+        np.ascontiguousarray(m),
+        np.ascontiguousarray(elen),
+        quad,
+        np.ascontiguousarray(area),
+    )

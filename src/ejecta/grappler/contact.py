@@ -1,0 +1,82 @@
+"""Contact pressure on the rock and the crush test (issue 14).
+
+Model: Hertzian contact of two elastic spheres (Hertz 1882; Johnson, *Contact Mechanics*,
+Cambridge University Press 1985, section 4.2): the link's padded surface, of radius of curvature
+the link (capsule) radius ``w / 2``, pressed on the rock, of radius of curvature its
+volume-equivalent radius ``D / 2``, by the normal force ``F``. With the effective radius
+``R* = (2/w + 2/D)^-1`` and modulus ``1/E* = (1 - nu_p^2)/E_p + (1 - nu_r^2)/E_r`` the contact
+radius is ``a = (3 F R* / (4 E*))^(1/3)`` and the peak (centre) pressure
+``p0 = 3 F / (2 pi a^2) = (6 F E*^2 / (pi^3 R*^2))^(1/3)``. The sphere-on-sphere model is
+conservative for the sphere-on-cylinder contact of a capsule link (it gives the smaller area).
+An irregular rock's edges are sharper than its equivalent sphere: not modelled (stated).
+
+The rock counts as **crushed** when ``p0`` exceeds its strength. Default strength 0.44 MPa: the
+lower tensile strength of Bennu's weaker (low thermal inertia, more porous) boulder type,
+Rozitis et al. 2020, Sci. Adv. 6, eabc3699 (0.44-1.7 MPa over the two types); Ballouz et al.
+2020, Nature 587, 205 likewise find weak boulder material from impact craters. Comparing the
+peak pressure with the *tensile* strength is conservative (the largest tensile stress under a
+Hertzian contact, at its edge, is ``(1 - 2 nu) p0 / 3``).
+
+The force used is the largest single-contact normal force on the rock, averaged over
+:data:`FORCE_WINDOW_S` (quasi-static load: impact transients shorter than a padded contact's
+duration are filtered, and the average converges with the timestep where single-step spikes do
+not).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: Averaging window of the contact force before the crush test and the reported peaks [s].
+FORCE_WINDOW_S = 0.02
+
+
+def effective_modulus(e_pad: float, nu_pad: float, e_rock: float, nu_rock: float) -> float:
+    """Hertz contact modulus E* [Pa] of pad and rock (Young's moduli [Pa], Poisson ratios)."""
+    return 1.0 / ((1.0 - nu_pad**2) / e_pad + (1.0 - nu_rock**2) / e_rock)
+
+
+def hertz_peak_pressure(
+    force_n: np.ndarray | float, r_link_m: float, r_rock_m: float, e_star_pa: float
+) -> np.ndarray:
+    """Peak Hertzian contact pressure p0 [Pa] for normal force(s) ``force_n`` [N].
+
+    Parameters
+    ----------
+    force_n : array_like
+        Normal contact force [N] (>= 0).
+    r_link_m, r_rock_m : float
+        Radii of curvature of the link surface and of the rock [m].
+    e_star_pa : float
+        Contact modulus E* [Pa] (:func:`effective_modulus`).
+    """
+    f = np.maximum(np.asarray(force_n, float), 0.0)
+    r_star = 1.0 / (1.0 / r_link_m + 1.0 / r_rock_m)
+    return (6.0 * f * e_star_pa**2 / (math.pi**3 * r_star**2)) ** (1.0 / 3.0)
+
+
+def hertz_contact_area(
+    force_n: np.ndarray | float, r_link_m: float, r_rock_m: float, e_star_pa: float
+) -> np.ndarray:
+    """Hertzian contact area pi a^2 [m^2]."""
+    f = np.maximum(np.asarray(force_n, float), 0.0)
+    r_star = 1.0 / (1.0 / r_link_m + 1.0 / r_rock_m)
+    a = (3.0 * f * r_star / (4.0 * e_star_pa)) ** (1.0 / 3.0)
+    return math.pi * a**2
+
+
+def windowed_peak(t: np.ndarray, values: np.ndarray, window_s: float = FORCE_WINDOW_S) -> float:
+    """Largest moving average of ``values`` over ``window_s`` (samples at times ``t``)."""
+    v = np.asarray(values, float)
+    if v.size == 0:
+        return 0.0
+    if v.size < 2:
+        return float(v.max())
+    dt = float(np.median(np.diff(t)))
+    n = max(1, int(round(window_s / dt)))
+    if n >= v.size:
+        return float(v.mean())
+    c = np.concatenate([[0.0], np.cumsum(v)])
+    return float(np.max((c[n:] - c[:-n]) / n))

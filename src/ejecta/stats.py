@@ -1,0 +1,47 @@
+"""Small statistics shared by the rooms: binomial intervals for Monte Carlo fractions."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+#: Two-sided 95% standard-normal quantile.
+Z95 = 1.959963984540054
+
+
+def wilson_interval(k: Any, n: Any, z: float = Z95) -> tuple[Any, Any]:
+    """Wilson score interval of the binomial proportion ``k / n``.
+
+    E. B. Wilson, "Probable inference, the law of succession, and statistical inference",
+    JASA 22 (1927) 209-212. Unlike the normal (Wald) interval it stays inside [0, 1] and is not
+    empty at k = 0 or k = n: 0 successes in 20 trials give [0, 0.161].
+
+    Parameters
+    ----------
+    k : int or array
+        Successes.
+    n : int or array
+        Trials (>= 0); where n = 0 the interval is [0, 1].
+    z : float
+        Standard-normal quantile (1.96 for 95%).
+
+    Returns
+    -------
+    (lo, hi)
+        Scalars for scalar input, arrays otherwise.
+    """
+    k_arr = np.asarray(k, dtype=float)
+    n_arr = np.asarray(n, dtype=float)
+    if np.any(k_arr < 0) or np.any(k_arr > n_arr):
+        raise ValueError(f"need 0 <= k <= n, got k={k}, n={n}")
+    with np.errstate(invalid="ignore", divide="ignore"):
+        p = np.where(n_arr > 0, k_arr / n_arr, 0.0)
+        den = 1.0 + z * z / n_arr
+        mid = (p + z * z / (2 * n_arr)) / den
+        half = z * np.sqrt(p * (1 - p) / n_arr + z * z / (4 * n_arr * n_arr)) / den
+    lo = np.where(n_arr > 0, np.clip(mid - half, 0.0, 1.0), 0.0)
+    hi = np.where(n_arr > 0, np.clip(mid + half, 0.0, 1.0), 1.0)
+    if lo.ndim == 0:
+        return float(lo), float(hi)
+    return lo, hi

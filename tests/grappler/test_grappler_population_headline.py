@@ -1,0 +1,39 @@
+"""The grappler's headline figures (issue 14's goal), held on the shipped envelope.
+
+CHANGELOG / closing note: over the paper preset's contacts the population-weighted capture
+probability is 0.912 with 95 % interval [0.868, 0.942] (goal >= 0.9, lower bound >= 0.85);
+literature preset 0.863. `ejecta grapple population --population paper` prints them.
+"""
+
+import pytest
+
+from ejecta.grappler.envelope import load_default_envelope
+from ejecta.grappler.population import per_size_table, sample_contacts, weighted_capture
+
+
+@pytest.fixture(scope="module")
+def env():
+    return load_default_envelope()
+
+
+def test_paper_population_meets_the_goal(env):
+    res = weighted_capture(env, sample_contacts("paper", 20000, seed=0))
+    assert res["p"] == pytest.approx(0.912, abs=0.005)
+    assert res["p"] >= 0.9 and res["lo"] >= 0.85
+    assert res["outside_fraction"] < 0.01
+
+
+def test_literature_population_figure(env):
+    res = weighted_capture(env, sample_contacts("literature", 20000, seed=0))
+    assert res["p"] == pytest.approx(0.863, abs=0.01)
+
+
+def test_per_size_table_has_every_size_and_stays_below_the_crush_limit(env):
+    table = {round(100 * r["diameter_m"], 1): r for r in per_size_table(env, n=4000, seed=0)}
+    assert {1.0, 1.5, 2.0, 3.0, 5.0, 8.0} <= set(table)
+    for d in (1.0, 1.5, 2.0, 3.0):
+        assert table[d]["p"] >= 0.85, (d, table[d])
+        assert table[d]["lo"] <= table[d]["p"] <= table[d]["hi"]
+    # the shipped default's peak contact pressure stays well under Bennu's weaker boulders'
+    # tensile strength (0.44 MPa, Rozitis et al. 2020)
+    assert max(r["peak_pressure_pa"] for r in table.values()) < 0.44e6

@@ -1,0 +1,175 @@
+"""The default fast field (grid + near-surface facet correction) against the exact polyhedron.
+
+The default-resolution field of the built-in shape is built once per machine (about a minute of
+CPU) and cached under ``$EJECTA_CACHE_DIR`` like every fast field; these tests reuse that cache.
+The v20 field is checked only when its cache already exists (its build takes several minutes):
+``python benchmarks/bench_near_surface.py --shape v20`` builds it.
+"""
+
+import numpy as np
+import pytest
+
+from ejecta.body import Body
+from ejecta.core import near_surface as ns
+from ejecta.gravity import FastGravity
+
+ALTITUDES = (0.0, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0)
+
+
+@pytest.fixture(scope="module")
+def body():
+    return Body.default("bennu")
+
+
+@pytest.fixture(scope="module")
+def fast(body):
+    return body.gravity_model("fast")
+
+
+@pytest.fixture(scope="module")
+def poly(body):
+    return body.gravity_model("polyhedron")
+
+
+def _surface_offsets(body, rng, n, alt):
+    lat = np.degrees(np.arcsin(rng.uniform(-1, 1, n)))
+    lon = rng.uniform(-180, 180, n)
+    r, _, nrm = body.surface_point(lat, lon)
+    return r + alt * nrm
+
+
+def _worst_by_altitude(body, fast, poly, seed, n):
+    rng = np.random.default_rng(seed)
+    out = {}
+    for alt in ALTITUDES:
+        out[alt] = fast.error_stats(_surface_offsets(body, rng, n, alt), poly)["max"]
+    u = rng.normal(size=(n, 3))
+    u /= np.linalg.norm(u, axis=1)[:, None]
+    far = u * rng.uniform(1.0, 10.0, n)[:, None] * body.shape.max_radius
+    out["1-10 R_B"] = fast.error_stats(far, poly)["max"]
+    return out
+
+
+def test_default_fast_is_the_near_surface_field_without_exact_shell(fast):
+    assert fast.options.get("near_field") is not None
+    assert fast.options["exact_below"] == 0.0
+    assert fast.kernel_data[15] == 0.0  # exact_below^2: no exact-polyhedron branch
+    assert fast.kernel_data[23].shape[0] > 1  # near-surface cell lists present
+
+
+def test_builtin_error_below_1e3_from_surface_to_10_radii(body, fast, poly):
+    worst = _worst_by_altitude(body, fast, poly, seed=2020, n=400)
+    assert max(worst.values()) < 1e-3, worst
+
+
+def test_inside_the_surface_is_the_interior_field(body, fast, poly):
+    # Just below the surface (where impact events locate crossings) the field approximates the
+    # exact interior polyhedron field, not a continuation; the surface is the mesh itself.
+    rng = np.random.default_rng(2021)
+    p = _surface_offsets(body, rng, 300, -0.5)
+    assert body.is_inside(p).all()
+    assert fast.error_stats(p, poly)["max"] < 1e-3
+
+
+def test_continuous_through_the_surface_and_window_edges(body, fast):
+    rng = np.random.default_rng(2022)
+    lat = np.degrees(np.arcsin(rng.uniform(-1, 1, 60)))
+    r, _, n = body.surface_point(lat, rng.uniform(-180, 180, 60))
+    for alt in (0.0, 3.0, 12.0, 25.0):
+        a_lo = fast.acceleration(r + (alt - 1e-6) * n)
+        a_hi = fast.acceleration(r + (alt + 1e-6) * n)
+        jump = np.linalg.norm(a_hi - a_lo, axis=1) / np.linalg.norm(a_lo, axis=1)
+        assert jump.max() < 1e-5
+
+
+def test_field_is_conservative_near_the_surface(body, fast):
+    rng = np.random.default_rng(2023)
+    p = np.vstack([_surface_offsets(body, rng, 30, alt) for alt in (0.3, 4.0, 15.0)])
+    h = 1e-3
+    fd = np.stack(
+        [(fast.potential(p + h * e) - fast.potential(p - h * e)) / (2 * h) for e in np.eye(3)],
+        axis=1,
+    )
+    a = fast.acceleration(p)
+    np.testing.assert_allclose(a, fd, rtol=1e-5, atol=1e-6 * np.abs(a).max())
+
+
+def test_facet_terms_sum_to_the_polyhedron(body, poly):
+    s = body.shape
+    v = np.ascontiguousarray(s.vertices, dtype=np.float64)
+    f = np.ascontiguousarray(s.faces, dtype=np.int64)
+    fn = np.ascontiguousarray(s.facet_normals)
+    _, _, emn, elen, _, _ = ns.facet_geometry(v, f, fn)
+    rng = np.random.default_rng(2024)
+    p = np.vstack(
+        [
+            _surface_offsets(body, rng, 4, 3.0),
+            _surface_offsets(body, rng, 4, -3.0),
+            2.0 * _surface_offsets(body, rng, 2, 0.0),
+        ]
+    )
+    uu = np.zeros(len(p))
+    aa = np.zeros((len(p), 3))
+    u = np.empty(len(p))
+    g = np.empty((len(p), 3))
+    for k in range(len(f)):
+        ns.facet_terms_batch(p, k, v, f, fn, emn, elen, u, g)
+        uu += u
+        aa += g
+    a0, u0 = poly.acceleration_potential(p)
+    grho = poly.kernel_data[0]
+    np.testing.assert_allclose(grho * uu, u0, rtol=1e-12)
+    np.testing.assert_allclose(grho * aa, a0, rtol=1e-10, atol=1e-12 * np.abs(a0).max())
+
+
+def test_facet_term_and_proxy_gradients_match_finite_differences(body):
+    s = body.shape
+    v = np.ascontiguousarray(s.vertices, dtype=np.float64)
+    f = np.ascontiguousarray(s.faces, dtype=np.int64)
+    fn = np.ascontiguousarray(s.facet_normals)
+    cent, _, emn, elen, quad, area = ns.facet_geometry(v, f, fn)
+    k = 7
+    rng = np.random.default_rng(2025)
+    p = cent[k] + rng.normal(size=(20, 3)) * 15.0
+    g = np.empty(3)
+    h = 1e-4
+    for q in p:
+        for fun, args in (
+            (ns.facet_term, (emn, elen)),
+            (ns.proxy_term, (quad, area, 1.0 / 20.0)),
+        ):
+            fun(q, k, v, f, fn, *args, g)
+            fd = [
+                (
+                    fun(q + h * e, k, v, f, fn, *args, np.empty(3))
+                    - fun(q - h * e, k, v, f, fn, *args, np.empty(3))
+                )
+                / (2 * h)
+                for e in np.eye(3)
+            ]
+            np.testing.assert_allclose(g, fd, rtol=1e-5, atol=1e-7 * max(1.0, np.abs(g).max()))
+    # Far from the facet the proxy equals the facet term to quadrupole order.
+    far = cent[k] + 300.0 * fn[k]
+    ue = ns.facet_term(far, k, v, f, fn, emn, elen, g)
+    up = ns.proxy_term(far, k, v, f, fn, quad, area, 1.0 / 20.0, g)
+    assert abs(up / ue - 1.0) < 1e-5
+
+
+def test_bad_near_options(body):
+    with pytest.raises(ValueError, match="near_kappa"):
+        FastGravity(body.shape, near_kappa=0.1, use_cache=False)
+    with pytest.raises(ValueError, match="near_beta"):
+        FastGravity(body.shape, near_beta=-1.0, use_cache=False)
+    with pytest.raises(ValueError, match="near_field"):
+        FastGravity(body.shape, near_field="yes", use_cache=False)
+
+
+def test_v20_error_below_1e3_when_cached(v20_obj_path):
+    body = Body.from_obj(v20_obj_path)
+    try:
+        fast = FastGravity(body.shape, cache_only=True)
+    except FileNotFoundError as exc:
+        pytest.skip(f"{exc}; build it with: python benchmarks/bench_near_surface.py --shape v20")
+    poly = body.gravity_model("polyhedron")
+    worst = _worst_by_altitude(body, fast, poly, seed=2026, n=60)
+    assert max(worst.values()) < 1e-3, worst
