@@ -30,20 +30,13 @@ import numpy as np  # noqa: E402
 from _common import Targets, machine_load, require_anchor  # noqa: E402
 from ejecta.core import lambert as core  # noqa: E402
 from ejecta.core.kepler import propagate_kepler_batch  # noqa: E402
-from ejecta.lambert import solve, solve_batch  # noqa: E402
+from ejecta.lambert import random_problems, solve, solve_batch  # noqa: E402
 
 MU = 4.892
 
 
 def problems(n, seed=2015):
-    rng = np.random.default_rng(seed)
-
-    def rv():
-        d = rng.normal(size=(n, 3))
-        d /= np.linalg.norm(d, axis=1)[:, None]
-        return d * rng.uniform(300.0, 1500.0, n)[:, None]
-
-    return rv(), rv(), rng.uniform(600.0, 200000.0, n)
+    return random_problems(n, seed)
 
 
 def best_time(fn, repeats):

@@ -24,6 +24,7 @@ import numpy as np
 from ejecta.config import UnknownNameError
 from ejecta.constants import BodyConstants, G, get_body_constants
 from ejecta.core import polyhedron as _poly
+from ejecta.core.rotation import rot_z_matrix, rotate_z
 from ejecta.gravity.base import GRAVITY_MODELS, GravityModel, as_points
 from ejecta.shape import Shape, synthetic_top_shape
 
@@ -179,26 +180,13 @@ class Body:
 
     def dcm_NB(self, t: Any) -> np.ndarray:  # noqa: N802 (frame names are upper case)
         """Direction-cosine matrix C_NB(t), r_N = C_NB r_B: (3, 3) for scalar t, (T, 3, 3)."""
-        th = np.asarray(self.rotation_angle(t))
-        c, s = np.cos(th), np.sin(th)
-        out = np.zeros(th.shape + (3, 3))
-        out[..., 0, 0] = c
-        out[..., 0, 1] = -s
-        out[..., 1, 0] = s
-        out[..., 1, 1] = c
-        out[..., 2, 2] = 1.0
-        return out
+        return rot_z_matrix(self.rotation_angle(t))
 
     def _rotate(self, t: Any, r: np.ndarray, sign: float) -> np.ndarray:
         th = sign * np.asarray(self.rotation_angle(t))
-        c, s = np.cos(th), np.sin(th)
         if th.ndim == 1 and r.ndim == 2 and len(th) != len(r):
             raise ValueError(f"t has {len(th)} entries but there are {len(r)} vectors")
-        out = np.empty(np.broadcast_shapes(r.shape, th.shape + (3,)))
-        out[..., 0] = c * r[..., 0] - s * r[..., 1]
-        out[..., 1] = s * r[..., 0] + c * r[..., 1]
-        out[..., 2] = r[..., 2]
-        return out
+        return rotate_z(th, r)
 
     def to_inertial(
         self, t: Any, r_B: Any, v_B: Any = None

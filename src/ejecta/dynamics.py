@@ -25,7 +25,6 @@ import warnings
 import weakref
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
-from enum import IntEnum
 from types import ModuleType
 from typing import Any
 
@@ -36,6 +35,8 @@ from ejecta.constants._body import AU, C_LIGHT, GM_SUN, SOLAR_FLUX_1AU
 from ejecta.core import integrators as _integ_template
 from ejecta.core import perturbations as _pert
 from ejecta.core import surface as _surface
+from ejecta.core.codes import Outcome, Status
+from ejecta.core.rotation import rotate_z
 from ejecta.core.thermal_emission import thermal_table
 from ejecta.kernel_binding import bind_gravity_kernel
 
@@ -43,6 +44,7 @@ __all__ = [
     "Outcome",
     "PropagationResult",
     "SolarRadiationPressure",
+    "StartInsideBodyError",
     "Status",
     "ThermalEmission",
     "eom",
@@ -56,21 +58,13 @@ __all__ = [
 ]
 
 
-class Outcome(IntEnum):
-    """How a propagation ended."""
+class StartInsideBodyError(ValueError):
+    """A propagation starts inside the body (deeper than ``surface_tol`` below the surface).
 
-    TIMEOUT = 0
-    IMPACT = 1
-    ESCAPE = 2
-
-
-class Status(IntEnum):
-    """Integration health of one particle (independent of the physical outcome)."""
-
-    OK = 0
-    MAX_STEPS = 1
-    STEP_TOO_SMALL = 2
-    START_INSIDE = 3
+    A ``ValueError`` subclass, so existing ``except ValueError`` handlers keep working; callers
+    that can repair the start (e.g. move an estimate above the surface) catch this type instead
+    of matching the message.
+    """
 
 
 @dataclass(frozen=True)
@@ -245,6 +239,7 @@ def integrator_for(kernel: Any) -> ModuleType:
             "ejecta.core.surface",
             "ejecta.core.perturbations",
             "ejecta.core.dop853_coefficients",
+            "ejecta.core.codes",
         ),
     )
 
@@ -374,11 +369,6 @@ def _per_particle(name: str, x: Any, n: int) -> np.ndarray:
     if not np.all(np.isfinite(a)):
         raise ValueError(f"{name} must be finite")
     return np.ascontiguousarray(a)
-
-
-def _rot_z(theta: np.ndarray, x: np.ndarray) -> np.ndarray:
-    c, s = np.cos(theta), np.sin(theta)
-    return np.stack([c * x[:, 0] - s * x[:, 1], s * x[:, 0] + c * x[:, 1], x[:, 2]], axis=1)
 
 
 def _lat_lon(body: Any, r_B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -569,8 +559,8 @@ def propagate_batch(
     else:
         th = w0 * t0a + 0.5 * wdot * t0a**2
         w = w0 + wdot * t0a
-        rb = _rot_z(-th, r0)
-        vb = _rot_z(-th, v0)
+        rb = rotate_z(-th, r0)
+        vb = rotate_z(-th, v0)
         vb[:, 0] += w * rb[:, 1]
         vb[:, 1] -= w * rb[:, 0]
         x0[:, :3] = rb
@@ -615,7 +605,7 @@ def propagate_batch(
 
     bad = np.flatnonzero(status == Status.START_INSIDE)
     if bad.size:
-        raise ValueError(
+        raise StartInsideBodyError(
             f"r0_N of particles {bad[:5].tolist()} lies inside the body by more than "
             f"surface_tol={surface_tol} m"
         )
@@ -787,16 +777,12 @@ def eom(
 
     def f(t: float, y: np.ndarray) -> np.ndarray:
         th = w0 * t + 0.5 * wdot * t * t
-        c, s = math.cos(th), math.sin(th)
-        if rot:
-            rb = y[:3]
-        else:
-            rb = np.array([c * y[0] + s * y[1], -s * y[0] + c * y[1], y[2]])
+        rb = y[:3] if rot else rotate_z(-th, y[:3])
         ab = model.acceleration(rb[None])[0]
         ap = np.zeros(3)
         if need_sun:
             rs = ephemeris.sun_state_n(body.constants, t, ep)[0][0]
-            rn = y[:3] if not rot else np.array([c * y[0] - s * y[1], s * y[0] + c * y[1], y[2]])
+            rn = y[:3] if not rot else rotate_z(th, y[:3])
             d = np.linalg.norm(rs)
             if srp_k_1au:
                 g = rn - rs
@@ -811,13 +797,11 @@ def eom(
         out[:3] = y[3:]
         if rot:
             w = w0 + wdot * t
-            out[3] = ab[0] + 2 * w * y[4] + w * w * y[0] + wdot * y[1] + c * ap[0] + s * ap[1]
-            out[4] = ab[1] - 2 * w * y[3] + w * w * y[1] - wdot * y[0] - s * ap[0] + c * ap[1]
-            out[5] = ab[2] + ap[2]
+            out[3:] = ab + rotate_z(-th, ap)
+            out[3] += 2 * w * y[4] + w * w * y[0] + wdot * y[1]
+            out[4] += -2 * w * y[3] + w * w * y[1] - wdot * y[0]
         else:
-            out[3] = c * ab[0] - s * ab[1] + ap[0]
-            out[4] = s * ab[0] + c * ab[1] + ap[1]
-            out[5] = ab[2] + ap[2]
+            out[3:] = rotate_z(th, ab) + ap
         return out
 
     return f

@@ -27,6 +27,7 @@ import numpy as np
 
 from ejecta.config import UnknownNameError
 from ejecta.constants._body import AU, GM_SUN, SECONDS_PER_DAY, BodyConstants
+from ejecta.core.rotation import rot_z_matrix
 
 #: Julian date of J2000.0 (TDB).
 JD_J2000 = 2451545.0
@@ -110,8 +111,8 @@ def _rot1(a: float) -> np.ndarray:
 
 
 def _rot3(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+    """Passive (frame) rotation about z by ``a`` [rad]: the active rotation by ``-a``."""
+    return rot_z_matrix(-a)
 
 
 def heliocentric_state(

@@ -87,6 +87,7 @@ __all__ = [
     "NoSolutionError",
     "arc_min_radius",
     "max_revolutions",
+    "random_problems",
     "solve",
     "solve_all",
     "solve_batch",
@@ -544,3 +545,48 @@ def arc_min_radius(
 LAMBERT_SOLVERS: dict[str, Callable[..., tuple[np.ndarray, np.ndarray, np.ndarray]]] = {
     "izzo2015": solve_batch,
 }
+
+
+def random_problems(
+    n: int,
+    seed: int,
+    r_range: tuple[float, float] = (300.0, 1500.0),
+    tof_range: tuple[float, float] = (600.0, 200_000.0),
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Random Lambert problems about a small body, for tests and benchmarks.
+
+    Directions of ``r1`` and ``r2`` uniform on the sphere, radii uniform in ``r_range`` [m],
+    times of flight uniform in ``tof_range`` [s]; drawn from ``numpy.random.default_rng(seed)``
+    in a fixed order (r1 directions, r1 radii, r2 directions, r2 radii, tof), so a seed always
+    gives the same problems.
+
+    Parameters
+    ----------
+    n : int
+        Number of problems (>= 1).
+    seed : int
+        Seed of the generator.
+    r_range : (float, float)
+        Radii [m], ``0 < low <= high``.
+    tof_range : (float, float)
+        Times of flight [s], ``0 < low <= high``.
+
+    Returns
+    -------
+    r1, r2 : (n, 3) ndarray [m]
+    tof : (n,) ndarray [s]
+    """
+    if int(n) < 1:
+        raise ValueError(f"n must be >= 1, got {n}")
+    for name, (lo, hi) in (("r_range", r_range), ("tof_range", tof_range)):
+        if not (0.0 < lo <= hi and math.isfinite(hi)):
+            raise ValueError(f"{name} must satisfy 0 < low <= high, got {(lo, hi)}")
+    n = int(n)
+    rng = np.random.default_rng(seed)
+
+    def rv() -> np.ndarray:
+        d = rng.normal(size=(n, 3))
+        d /= np.linalg.norm(d, axis=1)[:, None]
+        return d * rng.uniform(r_range[0], r_range[1], n)[:, None]
+
+    return rv(), rv(), rng.uniform(tof_range[0], tof_range[1], n)

@@ -92,3 +92,22 @@ def test_gravity_model_registry_and_cache(body):
     assert g.mu == body.mu
     with pytest.raises(KeyError, match="unknown gravity model"):
         body.gravity_model("mascons")
+
+
+def test_obj_frame_choice_keeps_or_moves_the_origin(tmp_path):
+    """Issue 18: ``frame="com"`` recentres on the centre of mass (a file point moves by
+    ``com_offset``); ``frame="file"`` keeps the file's origin, with the centre of mass off it."""
+    base = Body.default("bennu").shape
+    shift = np.array([3.0, -2.0, 1.0])
+    obj = tmp_path / "shifted.obj"
+    lines = [f"v {x:.9f} {y:.9f} {z:.9f}" for x, y, z in (base.vertices + shift) / 1000.0]
+    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in base.faces]
+    obj.write_text("\n".join(lines) + "\n")
+    com = Body.from_obj(obj, units="km")
+    kept = Body.from_obj(obj, units="km", frame="file")
+    np.testing.assert_allclose(com.shape.com_offset, shift, atol=1e-6)
+    np.testing.assert_allclose(kept.shape.com_offset, 0.0)
+    np.testing.assert_allclose(kept.shape.center_of_mass, shift, atol=1e-6)
+    np.testing.assert_allclose(kept.shape.vertices, com.shape.vertices + shift, atol=1e-6)
+    with pytest.raises(ValueError, match="frame"):
+        Body.from_obj(obj, units="km", frame="spice")

@@ -6,7 +6,14 @@ import numpy as np
 import pytest
 
 from ejecta.core import surface as S
-from ejecta.dynamics import Outcome, Status, propagate, propagate_batch, surface_grid
+from ejecta.dynamics import (
+    Outcome,
+    StartInsideBodyError,
+    Status,
+    propagate,
+    propagate_batch,
+    surface_grid,
+)
 
 
 def _ray_facet(verts, faces, u):
@@ -242,6 +249,19 @@ def test_bad_inputs_raise(sphere_body, kwargs, match):
     args.update(kwargs)
     with pytest.raises((ValueError, TypeError), match=match):
         propagate_batch(sphere_body, **args)
+
+
+def test_start_inside_the_body_has_its_own_type(sphere_body):
+    """Callers catch StartInsideBodyError (a ValueError) instead of matching the message."""
+    with pytest.raises(StartInsideBodyError, match=r"particles \[0\]") as info:
+        propagate_batch(
+            sphere_body,
+            r0_N=np.array([[100.0, 0.0, 0.0], [0.0, 0.0, 400.0]]),
+            v0_N=np.zeros((2, 3)),
+            t_max=100.0,
+            gravity="point_mass",
+        )
+    assert isinstance(info.value, ValueError)
 
 
 def test_propagate_with_events_raises_on_impact(sphere_body):

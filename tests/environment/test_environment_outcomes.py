@@ -6,6 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from ejecta.dynamics import Outcome
 from ejecta.environment import (
     DynamicsConfig,
     SunConfig,
@@ -16,7 +17,8 @@ from ejecta.environment import (
 
 
 def test_classification_rule():
-    end = np.array([1, 1, 2, 2, 0, 0])
+    imp, esc, tmo = Outcome.IMPACT, Outcome.ESCAPE, Outcome.TIMEOUT
+    end = np.array([imp, imp, esc, esc, tmo, tmo], dtype=np.int8)
     revs = np.array([0.3, 1.5, 0.2, 3.0, 0.4, 2.0])
     assert classify_outcomes(end, revs).tolist() == [
         "reimpact",
@@ -29,7 +31,7 @@ def test_classification_rule():
     with pytest.raises(ValueError, match="end_code"):
         classify_outcomes(np.array([5]), np.array([0.0]))
     with pytest.raises(ValueError, match="shapes"):
-        classify_outcomes(np.array([1, 1]), np.array([0.0]))
+        classify_outcomes(np.array([imp, imp]), np.array([0.0]))
 
 
 def _table(r0_N, v0_N, t0=0.0):

@@ -31,17 +31,19 @@ def test_train_small_scenario_end_to_end(tmp_path):
     assert len(read_table(tmp_path / "sweep.parquet")) == 2  # main width + swept width
     man = read_manifest(tmp_path)
     assert man["seed"] == 5 and man["metrics"]["n_test"] == 300
-    res = runner.invoke(app, ["guidance", "evaluate", str(tmp_path / "model.npz"), "--n", "200"])
+    res = runner.invoke(
+        app, ["guidance", "evaluate", str(tmp_path / "model.npz"), "--n", "200", "-j"]
+    )
     assert res.exit_code == 0, res.output
     assert json.loads(res.output)["n_test"] == 200
 
 
 def test_evaluate_default_and_intercept(tmp_path):
-    res = runner.invoke(app, ["guidance", "evaluate", "default", "--n", "300"])
+    res = runner.invoke(app, ["guidance", "evaluate", "default", "--n", "300", "--json"])
     assert res.exit_code == 0, res.output
     assert json.loads(res.output)["rms_velocity_component_m_s"] < 0.001
     fig = tmp_path / "fig9.png"
-    res = runner.invoke(app, ["guidance", "intercept", "--mc", "3", "--figure", str(fig)])
+    res = runner.invoke(app, ["guidance", "intercept", "--mc", "3", "--figure", str(fig), "--json"])
     assert res.exit_code == 0, res.output
     out = json.loads(res.output)
     assert out["lambert"]["miss_m"] < 1e-6 and "monte_carlo" in out

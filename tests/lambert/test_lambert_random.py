@@ -13,6 +13,7 @@ from ejecta.lambert import (
     STATUS_NO_SOLUTION,
     arc_min_radius,
     max_revolutions,
+    random_problems,
     solve,
     solve_all,
     solve_batch,
@@ -23,14 +24,7 @@ N = 3000
 
 
 def _problems(seed, n):
-    rng = np.random.default_rng(seed)
-
-    def rv():
-        d = rng.normal(size=(n, 3))
-        d /= np.linalg.norm(d, axis=1)[:, None]
-        return d * rng.uniform(300.0, 1500.0, n)[:, None]
-
-    return rv(), rv(), rng.uniform(600.0, 200000.0, n)
+    return random_problems(n, seed)
 
 
 def _assert_reaches(r1, v1, r2, v2, tof):
@@ -120,3 +114,19 @@ def test_arc_min_radius_against_dense_sampling():
     b = arc_min_radius(MU, r1, v1, tof)
     np.testing.assert_allclose(a.r_min, b.r_min, rtol=1e-9)
     np.testing.assert_array_equal(a.periapsis_in_arc, b.periapsis_in_arc)
+
+
+def test_random_problems_are_seeded_and_in_range():
+    r1, r2, tof = random_problems(500, 11, r_range=(400.0, 900.0), tof_range=(1e3, 5e3))
+    again = random_problems(500, 11, r_range=(400.0, 900.0), tof_range=(1e3, 5e3))
+    for a, b in zip((r1, r2, tof), again, strict=True):
+        np.testing.assert_array_equal(a, b)
+    for r in (r1, r2):
+        rad = np.linalg.norm(r, axis=1)
+        assert r.shape == (500, 3) and rad.min() >= 400.0 and rad.max() <= 900.0
+    assert tof.shape == (500,) and tof.min() >= 1e3 and tof.max() <= 5e3
+    assert not np.allclose(r1, random_problems(500, 12, r_range=(400.0, 900.0))[0])
+    with pytest.raises(ValueError, match="r_range"):
+        random_problems(5, 0, r_range=(-1.0, 2.0))
+    with pytest.raises(ValueError, match="n must be"):
+        random_problems(0, 0)

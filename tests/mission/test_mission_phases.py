@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from ejecta.dynamics import Outcome
 from ejecta.environment.geometry import sun_direction_N
 from ejecta.environment.observation import Mothership
 from ejecta.guidance.closed_loop import propagate_two_body
@@ -56,7 +57,7 @@ def test_circular_orbit_closed_form():
 def _line(r0, v, t0=0.0, span=3600.0):
     t = np.linspace(t0, t0 + span, 121)
     r = np.asarray(r0)[None, :] + (t - t0)[:, None] * np.asarray(v)[None, :]
-    return Trajectory(t, np.hstack((r, np.broadcast_to(v, r.shape))), 0)
+    return Trajectory(t, np.hstack((r, np.broadcast_to(v, r.shape))), Outcome.TIMEOUT)
 
 
 def test_one_mothership_detects_and_docks(ctx, scen):
@@ -165,7 +166,7 @@ def test_track_converges_with_more_time(ctx, scen):
     d = ph.make_fleet(scen.fleet)[2]  # a daughter whose geometry converges (720 s, seeded)
     t0 = tr.times[0] + 300.0
     times = np.arange(t0, t0 + 4000.0, 60.0)
-    obs = Trajectory(times, d.state(ctx, times), 0)
+    obs = Trajectory(times, d.state(ctx, times), Outcome.TIMEOUT)
     rng = np.random.default_rng(0)
     prior = ph.mothership_estimate(tr, t0, scen.tracking, rng)
     craft = ph.craft_fix(obs.states[0], scen.tracking, rng)

@@ -19,7 +19,7 @@ import pandas as pd
 
 from ejecta.mission.analysis import failure_budget, representative_attempt, weekly_estimate
 from ejecta.mission.campaign import load_attempts, read_campaign_manifest
-from ejecta.mission.phases import FAILURE_REASONS
+from ejecta.mission.status import FAILURE_REASONS
 
 
 def _table(rows: list[tuple[str, str]], css: str = "kv") -> str:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from ejecta.cli._common import deprecated_option, take_deprecated
+from ejecta.cli._common import DEFAULT_WORKERS, deprecated_option, take_deprecated
 
 app = typer.Typer(help="On-disk caches: compiled kernels and fast gravity fields.")
 
@@ -14,7 +14,9 @@ def warm_cmd(
     shape: list[str] = typer.Option(
         [], "--shape", help="OBJ shape (km) whose fast field to build too; repeatable."
     ),
-    workers: int = typer.Option(2, "--workers", "-w", min=1, help="Worker processes."),
+    workers: int = typer.Option(
+        DEFAULT_WORKERS, "--workers", "-w", min=1, help="Worker processes."
+    ),
     jobs: int | None = deprecated_option("--jobs", "--workers"),
 ) -> None:
     """Compile the numba kernels and build the fast fields once, before a parallel run."""

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import typer
 
-from ejecta.cli._common import out_option, seed_option
+from ejecta.cli._common import emit_summary, json_option, out_option, seed_option
 
 app = typer.Typer(
     help="Neural-network Lambert guidance: train (Levenberg-Marquardt), evaluate, intercept.",
@@ -43,15 +42,16 @@ def evaluate_cmd(
     model: str = typer.Argument("default", help="Model .npz, or 'default' for the shipped one."),
     n: int = typer.Option(10000, "--n", min=1, help="Test problems drawn from the model's domain."),
     seed: int = seed_option(7, "Seed of the test set."),
+    as_json: bool = json_option(),
 ) -> None:
-    """Print a model's test errors (JSON): rms, worst cases, where the errors sit."""
+    """Print a model's test errors: rms, worst cases, where the errors sit."""
     from ejecta.guidance import Surrogate, default_surrogate_path
     from ejecta.guidance.study import evaluate_model
 
     path = default_surrogate_path() if model == "default" else model
     if not Path(path).is_file():
         raise typer.BadParameter(f"model file not found: {path}")
-    typer.echo(json.dumps(evaluate_model(Surrogate.load(path), n, seed), indent=2))
+    emit_summary(evaluate_model(Surrogate.load(path), n, seed), as_json)
 
 
 @app.command("intercept")
@@ -60,6 +60,7 @@ def intercept_cmd(
     mc: int = typer.Option(0, "--mc", min=0, help="Monte Carlo cases (0: only the paper's case)."),
     seed: int = seed_option(1, "Monte Carlo root seed."),
     figure: Path | None = typer.Option(None, "--figure", help="Save the Figure-9 plot here."),
+    as_json: bool = json_option(),
 ) -> None:
     """Closed-loop intercept, re-planning every 1250 s: networks vs exact Lambert."""
     from ejecta.guidance import Surrogate, default_surrogate_path
@@ -83,4 +84,4 @@ def intercept_cmd(
         intercept_figure(res["lambert"], res["network"]).savefig(figure, dpi=120)
     if mc > 0:
         out["monte_carlo"] = summarize_monte_carlo(monte_carlo(mc, seed, planners, mu=sur.mu))
-    typer.echo(json.dumps(out, indent=2))
+    emit_summary(out, as_json)

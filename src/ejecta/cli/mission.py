@@ -123,6 +123,7 @@ def days_cmd(
     workers: int | None = workers_option(),
     scheduler: str | None = scheduler_option(),
     out: Path = out_option(Path("results/mission_days")),
+    as_json: bool = json_option(),
 ) -> None:
     """D days of Bennu activity with the whole fleet; samples returned per week per variant."""
     from ejecta.mission.config import load_scenario
@@ -136,6 +137,9 @@ def days_cmd(
         summary = run_days(scen, out, workers=workers, scheduler=scheduler)
     except (ConfigError, ValueError) as err:
         _fail(err)
+        return
+    if as_json:
+        typer.echo(summary.to_json(orient="records", indent=2))
         return
     typer.echo(summary.to_string(index=False))
     typer.echo(f"-> {out}")

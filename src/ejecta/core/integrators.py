@@ -54,6 +54,7 @@ from numba import njit
 from ejecta.constants._body import AU
 from ejecta.core import dop853_coefficients as _dc
 from ejecta.core import surface as _sf
+from ejecta.core.codes import ESCAPE, IMPACT, MAX_STEPS, OK, START_INSIDE, STEP_TOO_SMALL, TIMEOUT
 from ejecta.core.perturbations import (
     PERT_GM_SUN,
     PERT_SHADOW_RADIUS,
@@ -65,6 +66,9 @@ from ejecta.core.perturbations import (
     sun_position,
 )
 from ejecta.core.point_mass import accel_into as _gravity_accel  # GRAVITY-KERNEL-LINE
+
+# Outcome codes (TIMEOUT, IMPACT, ESCAPE) and status codes (OK, MAX_STEPS, STEP_TOO_SMALL,
+# START_INSIDE) come from ejecta.core.codes, wrapped as IntEnums by ejecta.dynamics.
 
 _A = np.ascontiguousarray(_dc.A)
 _B = np.ascontiguousarray(_dc.B)
@@ -78,16 +82,6 @@ MIN_FACTOR = 0.2
 MAX_FACTOR = 10.0
 ERR_EXP = -1.0 / 8.0
 
-#: Outcome codes (mirrored by ``ejecta.dynamics.Outcome``).
-TIMEOUT = 0
-IMPACT = 1
-ESCAPE = 2
-
-#: Status codes: integration health, separate from the physical outcome.
-OK = 0
-MAX_STEPS = 1
-STEP_TOO_SMALL = 2
-START_INSIDE = 3
 
 _BISECT_DT = 1e-7  # [s] width at which the impact/escape brackets stop shrinking
 _LEAVE_SPEED = 1e-9  # [m/s] outward speed below which a start on the surface counts as landed

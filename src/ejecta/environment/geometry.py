@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from ejecta.core.rotation import rot_z_matrix
 from ejecta.environment.config import SunConfig
 
 __all__ = [
@@ -24,15 +25,7 @@ __all__ = [
 
 def rot_z(theta: np.ndarray) -> np.ndarray:
     """Rotation matrices about z by angles ``theta`` [rad] -> (..., 3, 3) (active: r' = R r)."""
-    th = np.asarray(theta, dtype=np.float64)
-    c, s = np.cos(th), np.sin(th)
-    out = np.zeros((*th.shape, 3, 3))
-    out[..., 0, 0] = c
-    out[..., 0, 1] = -s
-    out[..., 1, 0] = s
-    out[..., 1, 1] = c
-    out[..., 2, 2] = 1.0
-    return out
+    return rot_z_matrix(theta)
 
 
 def sun_vector_N(t: np.ndarray | float, body: Any, sun: SunConfig) -> np.ndarray:

@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ejecta.dynamics import gravity_for_propagation, propagate_batch
+from ejecta.dynamics import Outcome, gravity_for_propagation, propagate_batch
 from ejecta.environment.config import (
     CameraConfig,
     DynamicsConfig,
@@ -66,9 +66,8 @@ __all__ = [
 #: Outcome labels of the ``outcome`` column.
 OUTCOMES = ("reimpact", "orbit", "escape")
 
-# ejecta.dynamics.Outcome codes (TIMEOUT=0, IMPACT=1, ESCAPE=2)
-_TIMEOUT, _IMPACT, _ESCAPE = 0, 1, 2
-_END_NAMES = np.array(["timeout", "impact", "escape"])
+#: ``end_state`` labels by ``ejecta.dynamics.Outcome`` code: "timeout", "impact", "escape".
+_END_NAMES = np.array([o.name.lower() for o in sorted(Outcome)])
 
 
 def classify_outcomes(end_code: np.ndarray, revolutions: np.ndarray) -> np.ndarray:
@@ -77,7 +76,7 @@ def classify_outcomes(end_code: np.ndarray, revolutions: np.ndarray) -> np.ndarr
     Parameters
     ----------
     end_code : (N,) int
-        0 timeout, 1 impact, 2 escape (``ejecta.dynamics.Outcome``).
+        ``ejecta.dynamics.Outcome`` codes (TIMEOUT, IMPACT, ESCAPE).
     revolutions : (N,) float
         Inertial angle swept about the body / 2 pi.
 
@@ -90,13 +89,16 @@ def classify_outcomes(end_code: np.ndarray, revolutions: np.ndarray) -> np.ndarr
     revolutions = np.asarray(revolutions, dtype=np.float64)
     if end_code.shape != revolutions.shape:
         raise ValueError(f"shapes differ: {end_code.shape} vs {revolutions.shape}")
-    bad = ~np.isin(end_code, (_TIMEOUT, _IMPACT, _ESCAPE))
+    bad = ~np.isin(end_code, [int(o) for o in Outcome])
     if np.any(bad):
-        raise ValueError(f"end_code must be 0, 1 or 2, got {np.unique(end_code[bad])}")
+        raise ValueError(
+            f"end_code must be an Outcome code {[int(o) for o in Outcome]}, "
+            f"got {np.unique(end_code[bad])}"
+        )
     out = np.full(end_code.shape, "orbit", dtype=object)
     multi = revolutions > 1.0
-    out[(end_code == _IMPACT) & ~multi] = "reimpact"
-    out[(end_code == _ESCAPE) & ~multi] = "escape"
+    out[(end_code == Outcome.IMPACT) & ~multi] = "reimpact"
+    out[(end_code == Outcome.ESCAPE) & ~multi] = "escape"
     return out
 
 
@@ -240,7 +242,7 @@ def propagate_launches(
     end = np.asarray(res.outcome, dtype=np.int64)
     revs = np.asarray(res.revolutions, dtype=float)
     t_end = np.asarray(res.t_end, dtype=float)
-    landed = end == _IMPACT
+    landed = end == Outcome.IMPACT
     lat = np.where(landed, np.asarray(res.impact_lat_deg, dtype=float), np.nan)
     lon = np.where(landed, np.asarray(res.impact_lon_deg, dtype=float), np.nan)
     facet = np.where(landed, np.asarray(res.impact_facet, dtype=np.int64), -1)

@@ -67,3 +67,35 @@ class GravityModel(ABC):
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(mu={self.mu:.6g} m^3/s^2)"
+
+
+class BatchKernelGravity(GravityModel):
+    """A gravity model evaluated over many points by one jitted batch kernel.
+
+    Subclasses set ``batch_kernel`` to their core module's
+    ``accel_potential_batch(points (N,3), data, a_out (N,3), u_out (N,))`` (as a
+    ``staticmethod``) and may override :meth:`_points` to validate positions further (e.g. a
+    domain of validity). ``acceleration`` and ``potential`` are the two halves of one call.
+    """
+
+    batch_kernel: Any
+
+    def _points(self, points: Any) -> np.ndarray:
+        """Validated (N, 3) float64 body-fixed positions [m]; see :func:`as_points`."""
+        return as_points(points)
+
+    def acceleration_potential(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(a (N,3) [m/s^2], U (N,) [m^2/s^2])`` at (N, 3) body-fixed points [m]."""
+        p = self._points(points)
+        a = np.empty_like(p)
+        u = np.empty(len(p))
+        self.batch_kernel(p, self.kernel_data, a, u)
+        return a, u
+
+    def acceleration(self, points: np.ndarray) -> np.ndarray:
+        """Accelerations (N, 3) [m/s^2] at (N, 3) body-fixed points [m]."""
+        return self.acceleration_potential(points)[0]
+
+    def potential(self, points: np.ndarray) -> np.ndarray:
+        """Potential U (a = grad U, U > 0) (N,) [m^2/s^2] at (N, 3) body-fixed points [m]."""
+        return self.acceleration_potential(points)[1]

@@ -59,7 +59,7 @@ from ejecta.constants import G
 from ejecta.core import field_grid as _k
 from ejecta.core import harmonics as _h
 from ejecta.core import near_surface as _ns
-from ejecta.gravity.base import GravityModel, as_points, register_gravity_model
+from ejecta.gravity.base import BatchKernelGravity, GravityModel, register_gravity_model
 from ejecta.gravity.polyhedron import polyhedron_kernel_data
 from ejecta.kernel_binding import cache_lock, cache_root
 from ejecta.shape import Shape
@@ -94,7 +94,7 @@ def cache_key(shape: Shape, density: float, options: dict[str, Any]) -> str:
     return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:24]
 
 
-class FastGravity(GravityModel):
+class FastGravity(BatchKernelGravity):
     """Precomputed gravity for Monte Carlo near a small body (grid + harmonics).
 
     Parameters
@@ -139,6 +139,10 @@ class FastGravity(GravityModel):
     cache_only : bool
         Raise FileNotFoundError instead of building when the cache file is missing.
     """
+
+    # Inside the body: the interior field with ``near_field`` (the default), the continued
+    # exterior field without it (see the module docstring).
+    batch_kernel = staticmethod(_k.accel_potential_batch)
 
     name = "fast"
 
@@ -599,26 +603,6 @@ class FastGravity(GravityModel):
         return ptr.reshape(n - 1, n - 1, n - 1), np.asarray(start, dtype=np.int64), flat
 
     # -- evaluation ----------------------------------------------------------------------------
-
-    def acceleration_potential(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(a (N,3) [m/s^2], U (N,) [m^2/s^2])`` at body-fixed points [m]."""
-        p = as_points(points)
-        a = np.empty_like(p)
-        u = np.empty(len(p))
-        _k.accel_potential_batch(p, self.kernel_data, a, u)
-        return a, u
-
-    def acceleration(self, points: np.ndarray) -> np.ndarray:
-        """Accelerations (N, 3) [m/s^2] at (N, 3) body-fixed points [m].
-
-        Inside the body this is the interior field with ``near_field`` (the default), the
-        continued exterior field without it (see the module docstring).
-        """
-        return self.acceleration_potential(points)[0]
-
-    def potential(self, points: np.ndarray) -> np.ndarray:
-        """Potential U (N,) [m^2/s^2] at (N, 3) body-fixed points [m]."""
-        return self.acceleration_potential(points)[1]
 
     def error_stats(self, points: np.ndarray, reference: GravityModel) -> dict[str, Any]:
         """Relative acceleration error |a - a_ref| / |a_ref| at points against a reference."""

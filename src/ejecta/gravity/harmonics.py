@@ -8,14 +8,14 @@ import numpy as np
 
 from ejecta.constants import G
 from ejecta.core import harmonics as _k
-from ejecta.gravity.base import GravityModel, as_points, register_gravity_model
+from ejecta.gravity.base import BatchKernelGravity, as_points, register_gravity_model
 from ejecta.shape import Shape
 
 #: Largest supported degree (unnormalised recursions stay well inside float64 range).
 MAX_DEGREE = 60
 
 
-class HarmonicsGravity(GravityModel):
+class HarmonicsGravity(BatchKernelGravity):
     """Spherical-harmonic expansion of a constant-density polyhedron's exterior field.
 
     Coefficients are integrated exactly over the polyhedron's tetrahedra (see
@@ -42,6 +42,8 @@ class HarmonicsGravity(GravityModel):
     C_bar, S_bar : (N+1, N+1) ndarray
         Fully normalised coefficients (Kaula 1966).
     """
+
+    batch_kernel = staticmethod(_k.accel_potential_batch)
 
     name = "harmonics"
 
@@ -74,7 +76,8 @@ class HarmonicsGravity(GravityModel):
         self.potential_kernel = _k.potential_at
         self.kernel_data = (self.mu, self.r_ref, self.C, self.S)
 
-    def _check(self, points: np.ndarray) -> np.ndarray:
+    def _points(self, points: Any) -> np.ndarray:
+        """Validated points [m], all outside the Brillouin sphere (where the series converges)."""
         p = as_points(points)
         r = np.linalg.norm(p, axis=1)
         if np.any(r < self.brillouin_radius):
@@ -85,22 +88,6 @@ class HarmonicsGravity(GravityModel):
                 "use the 'polyhedron' or 'fast' model there"
             )
         return p
-
-    def acceleration_potential(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(a (N,3) [m/s^2], U (N,) [m^2/s^2])`` at points outside the Brillouin sphere [m]."""
-        p = self._check(points)
-        a = np.empty_like(p)
-        u = np.empty(len(p))
-        _k.accel_potential_batch(p, self.kernel_data, a, u)
-        return a, u
-
-    def acceleration(self, points: np.ndarray) -> np.ndarray:
-        """Accelerations (N, 3) [m/s^2] at (N, 3) points [m] outside the Brillouin sphere."""
-        return self.acceleration_potential(points)[0]
-
-    def potential(self, points: np.ndarray) -> np.ndarray:
-        """Potential U (N,) [m^2/s^2] at (N, 3) points [m] outside the Brillouin sphere."""
-        return self.acceleration_potential(points)[1]
 
     def __repr__(self) -> str:
         return f"HarmonicsGravity(degree {self.degree}, r_ref {self.r_ref:.2f} m, mu={self.mu:.6g})"

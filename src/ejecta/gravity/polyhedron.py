@@ -8,7 +8,7 @@ import numpy as np
 
 from ejecta.constants import G
 from ejecta.core import polyhedron as _k
-from ejecta.gravity.base import GravityModel, as_points, register_gravity_model
+from ejecta.gravity.base import BatchKernelGravity, as_points, register_gravity_model
 from ejecta.shape import Shape
 
 
@@ -27,7 +27,7 @@ def polyhedron_kernel_data(shape: Shape, density: float | None = None) -> tuple:
     return (G * rho, verts, faces, fn, np.ascontiguousarray(edges), ed, elen)
 
 
-class PolyhedronGravity(GravityModel):
+class PolyhedronGravity(BatchKernelGravity):
     """Exact gravity of a constant-density polyhedron, valid inside and outside the body.
 
     Potential, acceleration, gravity-gradient tensor and Laplacian from Werner & Scheeres
@@ -43,6 +43,8 @@ class PolyhedronGravity(GravityModel):
         [kg/m^3]; default ``shape.density``.
     """
 
+    batch_kernel = staticmethod(_k.accel_potential_batch)
+
     name = "polyhedron"
 
     def __init__(self, shape: Shape, density: float | None = None) -> None:
@@ -54,22 +56,6 @@ class PolyhedronGravity(GravityModel):
         self.kernel = _k.accel_into
         self.potential_kernel = _k.potential_at
         self.kernel_data = polyhedron_kernel_data(shape, self.density)
-
-    def acceleration_potential(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(a (N,3) [m/s^2], U (N,) [m^2/s^2])`` at body-fixed points (N,3) [m]."""
-        p = as_points(points)
-        a = np.empty_like(p)
-        u = np.empty(len(p))
-        _k.accel_potential_batch(p, self.kernel_data, a, u)
-        return a, u
-
-    def acceleration(self, points: np.ndarray) -> np.ndarray:
-        """Accelerations at (N, 3) body-fixed positions [m] -> (N, 3) [m/s^2]."""
-        return self.acceleration_potential(points)[0]
-
-    def potential(self, points: np.ndarray) -> np.ndarray:
-        """Potential U (a = grad U, U > 0) at (N, 3) positions [m] -> (N,) [m^2/s^2]."""
-        return self.acceleration_potential(points)[1]
 
     def field(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(U (N,), a (N,3), gradient tensor grad grad U (N,3,3) [1/s^2])``."""

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from ejecta.constants import BENNU
 from ejecta.core.kepler import propagate_kepler
 from ejecta.lambert import arc_min_radius, solve
 from ejecta.seeding import case_rng
@@ -165,7 +166,7 @@ def simulate_intercept(
     )
 
 
-def paper_case(mu: float = 4.892, spin_rate: float = 4.0626e-4) -> dict[str, Any]:
+def paper_case(mu: float = BENNU.gm, spin_rate: float = BENNU.spin_rate) -> dict[str, Any]:
     """The orbital test case used here for the paper's Figure 9 (the paper gives no numbers).
 
     Spacecraft on an 800 m circular orbit inclined 30 deg; a particle launched at 14 cm/s along
@@ -173,6 +174,10 @@ def paper_case(mu: float = 4.892, spin_rate: float = 4.0626e-4) -> dict[str, Any
     245 m sphere; guidance starts 600 s after launch and intercepts 5000 s later (four re-plans,
     1250 s apart) at 679 m from the centre, 50 deg from the spacecraft's start. Chosen so that the
     transfer stays in the surrogate's training domain and well above the surface.
+
+    Defaults: ``mu`` is Bennu's published GM (``BENNU.gm`` = 4.892 m^3/s^2, Scheeres et al. 2019),
+    the value the shipped Lambert surrogate was trained with (its header's ``mu``); ``spin_rate``
+    is ``BENNU.spin_rate`` [rad/s] (period 4.296057 h, Hergenrother et al. 2019).
     """
     inc = math.radians(30.0)
     rc = 800.0
@@ -190,7 +195,7 @@ def paper_case(mu: float = 4.892, spin_rate: float = 4.0626e-4) -> dict[str, Any
 
 
 def sample_case(
-    seed: int, index: int, mu: float = 4.892, spin_rate: float = 4.0626e-4
+    seed: int, index: int, mu: float = BENNU.gm, spin_rate: float = BENNU.spin_rate
 ) -> dict[str, Any]:
     """One random intercept: a circular spacecraft orbit and a particle in flight.
 
@@ -251,7 +256,11 @@ def sample_case(
 
 
 def monte_carlo(
-    n: int, seed: int, planners: dict[str, Planner], replan_dt: float = 1250.0, mu: float = 4.892
+    n: int,
+    seed: int,
+    planners: dict[str, Planner],
+    replan_dt: float = 1250.0,
+    mu: float = BENNU.gm,
 ) -> dict[str, dict[str, np.ndarray]]:
     """Miss distance and total Delta-v per case for each planner (same cases for all)."""
     out: dict[str, dict[str, list[float]]] = {

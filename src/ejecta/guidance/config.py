@@ -7,6 +7,7 @@ from typing import Literal
 from pydantic import Field, model_validator
 
 from ejecta.config import StrictModel
+from ejecta.constants import BENNU
 
 
 class DomainConfig(StrictModel):
@@ -17,7 +18,8 @@ class DomainConfig(StrictModel):
     [angle_margin_deg, 180 - angle_margin_deg], i.e. the prograde angle in [10, 170] or [190, 350].
     """
 
-    mu: float = Field(4.892, gt=0, description="GM [m^3/s^2]")
+    # Bennu's published GM (BENNU.gm = 4.892, Scheeres et al. 2019): the shipped surrogate's mu
+    mu: float = Field(BENNU.gm, gt=0, description="GM [m^3/s^2]")
     r1_min: float = Field(500.0, gt=0)
     r1_max: float = Field(1200.0, gt=0)
     r2_min: float = Field(260.0, gt=0)

@@ -11,14 +11,17 @@ shared fleet).
 from ejecta.mission.attempt import COLUMNS, PHASE_PHYSICS, run_attempt
 from ejecta.mission.config import MissionScenario, load_scenario
 from ejecta.mission.context import MissionContext, get_context
-from ejecta.mission.phases import FAILURE_REASONS
+from ejecta.mission.status import FAILURE_REASONS, CampaignStatus, FailureReason, PhaseStatus
 
 __all__ = [
     "COLUMNS",
     "FAILURE_REASONS",
     "PHASE_PHYSICS",
+    "CampaignStatus",
+    "FailureReason",
     "MissionContext",
     "MissionScenario",
+    "PhaseStatus",
     "get_context",
     "load_scenario",
     "run_attempt",

@@ -32,9 +32,11 @@ from typing import Any
 
 import numpy as np
 
+from ejecta.dynamics import Outcome
 from ejecta.mission import phases as ph
 from ejecta.mission.config import MissionScenario
 from ejecta.mission.context import MissionContext, Trajectory, get_context
+from ejecta.mission.status import FailureReason, PhaseStatus
 from ejecta.seeding import case_rng
 
 #: Columns every attempt row has (and their order in the Parquet table).
@@ -160,7 +162,7 @@ PHASE_PHYSICS: tuple[tuple[str, str], ...] = (
         "transfer time and check",
     ),
 )
-_FATES = {0: "in flight", 1: "impact", 2: "escape"}
+_FATES = {Outcome.TIMEOUT: "in flight", Outcome.IMPACT: "impact", Outcome.ESCAPE: "escape"}
 _PHASE_KG = ("separation", "intercept", "terminal", "return", "docking")
 
 
@@ -205,7 +207,7 @@ def _sample_orbit(
     d: ph.Daughter, ctx: MissionContext, t0: float, t1: float, dt: float
 ) -> Trajectory:
     times = np.arange(t0, t1 + dt, dt)
-    return Trajectory(times, d.state(ctx, times), 0)
+    return Trajectory(times, d.state(ctx, times), Outcome.TIMEOUT)
 
 
 def run_attempt(
@@ -261,8 +263,8 @@ def run_attempt(
         return now
 
     def finish(reason: str, detail_text: str = "") -> dict[str, Any] | AttemptDetail:
-        row["failure_reason"] = reason
-        row["failure_detail"] = detail_text or reason
+        row["failure_reason"] = str(reason)
+        row["failure_detail"] = detail_text or str(reason)
         row["success"] = reason == ""
         for k in ("separation", "intercept", "midcourse", "terminal", "return", "docking"):
             row[f"dv_{k}_m_s"] = float(mass.dv.get(k, 0.0))
@@ -318,7 +320,7 @@ def run_attempt(
     det = ph.detect(ctx, truth, ev["diameter_m"], scen.mothership)
     t_w = tick("detect", t_w)
     if not det.detected:
-        return finish("not detected")
+        return finish(FailureReason.NOT_DETECTED)
     row["t_detect_s"] = det.t_detect
     row["detect_range_m"] = det.range_m
     # the mothership's estimate from its own frames: prior of everything that follows
@@ -328,18 +330,22 @@ def run_attempt(
     fleet = fleet if fleet is not None else ph.make_fleet(scen.fleet)
     policy = scen.days.policy
     if policy == "min_size" and ev["diameter_m"] < scen.days.min_diameter_m:
-        return finish("no feasible intercept", "policy: below min_diameter_m")
+        return finish(FailureReason.NO_FEASIBLE_INTERCEPT, "policy: below min_diameter_m")
     span = guid.tof_max_s + guid.arrival_margin_s + 60.0  # no arrival later than tof_max_s
     coarse = ph.predict(ctx, est_det[0], det.t_detect, span, 30.0)
     if coarse is None:
-        return finish("no feasible intercept", "schedule: predicted inside the body")
+        return finish(FailureReason.NO_FEASIBLE_INTERCEPT, "schedule: predicted inside the body")
     asg = ph.schedule(ctx, fleet, det.t_detect, coarse, guid, policy)
     t_w = tick("schedule", t_w)
     if asg.daughter < 0:
         reason = {
-            "late": "particle landed first" if truth.outcome == 1 else "no feasible intercept",
-            "dv": "dv exceeded",
-        }.get(asg.reason, "no feasible intercept")
+            PhaseStatus.LATE: (
+                FailureReason.PARTICLE_LANDED_FIRST
+                if truth.outcome == Outcome.IMPACT
+                else FailureReason.NO_FEASIBLE_INTERCEPT
+            ),
+            PhaseStatus.DV: FailureReason.DV_EXCEEDED,
+        }.get(asg.reason, FailureReason.NO_FEASIBLE_INTERCEPT)
         return finish(reason, f"schedule: {asg.reason}")
     row["daughter"] = asg.daughter
     dau = fleet[asg.daughter]
@@ -354,10 +360,10 @@ def run_attempt(
     t_w = tick("track", t_w)
     if not trk.converged:
         if truth.t_end < det.t_detect + scen.tracking.max_time_s:
-            if truth.outcome == 1:
-                return finish("particle landed first", "landed during tracking")
-            return finish("no feasible intercept", "particle left during tracking")
-        return finish("filter not converged")
+            if truth.outcome == Outcome.IMPACT:
+                return finish(FailureReason.PARTICLE_LANDED_FIRST, "landed during tracking")
+            return finish(FailureReason.NO_FEASIBLE_INTERCEPT, "particle left during tracking")
+        return finish(FailureReason.FILTER_NOT_CONVERGED)
     row["t_converged_s"] = trk.t_converged
 
     # --- 4. separation + intercept ----------------------------------------------------------
@@ -376,7 +382,7 @@ def run_attempt(
         up = craft_true[:3] / np.linalg.norm(craft_true[:3])
         burn = scen.fleet.separation_dv_m_s * up
         if not mass.burn(ctx, burn, "separation", failed):
-            return finish("dv exceeded", "separation: propellant or allocation")
+            return finish(FailureReason.DV_EXCEEDED, "separation: propellant or allocation")
         craft_true = craft_true + np.r_[0.0, 0.0, 0.0, burn]
         x = nav.x.copy()
         x[3:6] += burn
@@ -387,7 +393,7 @@ def run_attempt(
         craft_true = seg.states[-1].copy()
         t_go = t_sep
     if nav.t < t_go - 1e-6:  # particle gone during separation
-        return finish("particle landed first", "landed during separation")
+        return finish(FailureReason.PARTICLE_LANDED_FIRST, "landed during separation")
     row["est_err_particle_m"] = float(np.linalg.norm(truth.state_at(t_go)[:3] - nav.particle[:3]))
     row["est_err_craft_m"] = float(np.linalg.norm(craft_true[:3] - nav.craft[:3]))
     row["est_sigma_particle_m"] = float(np.sqrt(np.trace(nav.P[6:9, 6:9])))
@@ -400,21 +406,23 @@ def run_attempt(
     row["t_depart_s"] = icp.t_depart
     row["n_replans"] = icp.n_replans
     row["t_arrive_s"] = icp.t_arrive
-    if icp.status == "late":
-        if truth.outcome == 1:
-            return finish("particle landed first", "no arrival time before landing")
-        return finish("no feasible intercept", "particle leaves before any arrival")
-    if icp.status == "infeasible":
-        return finish("no feasible intercept", "no arc above the minimum altitude")
-    if icp.status == "dv":
-        return finish("dv exceeded", "intercept plan over the Delta-v budget")
-    if icp.status == "propellant":
-        return finish("dv exceeded", "intercept: propellant exhausted or allocation infeasible")
-    if icp.status == "crashed":
+    if icp.status == PhaseStatus.LATE:
+        if truth.outcome == Outcome.IMPACT:
+            return finish(FailureReason.PARTICLE_LANDED_FIRST, "no arrival time before landing")
+        return finish(FailureReason.NO_FEASIBLE_INTERCEPT, "particle leaves before any arrival")
+    if icp.status == PhaseStatus.INFEASIBLE:
+        return finish(FailureReason.NO_FEASIBLE_INTERCEPT, "no arc above the minimum altitude")
+    if icp.status == PhaseStatus.DV:
+        return finish(FailureReason.DV_EXCEEDED, "intercept plan over the Delta-v budget")
+    if icp.status == PhaseStatus.PROPELLANT:
+        return finish(
+            FailureReason.DV_EXCEEDED, "intercept: propellant exhausted or allocation infeasible"
+        )
+    if icp.status == PhaseStatus.CRASHED:
         dau.free_at = icp.t_depart + scen.return_.tof_max_s + scen.fleet.turnaround_s
-        return finish("no feasible intercept", "craft hit the body during the transfer")
-    if icp.status == "landed" or icp.t_arrive > truth.t_end:
-        return finish("particle landed first", "arrival after the end of flight")
+        return finish(FailureReason.NO_FEASIBLE_INTERCEPT, "craft hit the body during the transfer")
+    if icp.status == PhaseStatus.LANDED or icp.t_arrive > truth.t_end:
+        return finish(FailureReason.PARTICLE_LANDED_FIRST, "arrival after the end of flight")
     # judged by truth: where the craft would be at the planned arrival without a terminal phase
     coast = ctx.propagate(
         icp.craft_true[:3], icp.craft_true[3:], icp.t_handover, icp.t_arrive - icp.t_handover, 30.0
@@ -440,7 +448,7 @@ def run_attempt(
         rng,
     )
     if term is None:
-        return finish("particle landed first", "estimate predicts the end of flight")
+        return finish(FailureReason.PARTICLE_LANDED_FIRST, "estimate predicts the end of flight")
     t_w = tick("terminal", t_w)
     row.update(
         terminal_model=term.model,
@@ -451,15 +459,15 @@ def run_attempt(
         t_contact_s=term.t_contact,
     )
     if term.t_contact > truth.t_end:
-        return finish("particle landed first", "landed during the terminal approach")
+        return finish(FailureReason.PARTICLE_LANDED_FIRST, "landed during the terminal approach")
     if not term.reached:
         if "propellant" in term.reason:
-            return finish("dv exceeded", f"terminal: {term.reason}")
-        return finish("capture failed", f"terminal: {term.reason}")
+            return finish(FailureReason.DV_EXCEEDED, f"terminal: {term.reason}")
+        return finish(FailureReason.CAPTURE_FAILED, f"terminal: {term.reason}")
     ok, why, p = ph.capture(ctx, term, ev["spin_rad_s"], ev["diameter_m"], rng)
     row["capture_p"] = p
     if not ok:
-        return finish("capture failed", why)
+        return finish(FailureReason.CAPTURE_FAILED, why)
     mass.sample_kg = ev["mass_kg"]  # the sample is part of the craft from here on
 
     # --- 6. return and dock ---------------------------------------------------------------
@@ -476,15 +484,17 @@ def run_attempt(
         failed,
     )
     det_out.inbound = ret.path
-    if ret.status == "dv":
+    if ret.status == PhaseStatus.DV:
         t_w = tick("return", t_w)
-        return finish("dv exceeded", "return plan over the Delta-v budget")
-    if ret.status == "propellant":
+        return finish(FailureReason.DV_EXCEEDED, "return plan over the Delta-v budget")
+    if ret.status == PhaseStatus.PROPELLANT:
         t_w = tick("return", t_w)
-        return finish("dv exceeded", "return: propellant exhausted or allocation infeasible")
-    if ret.status != "ok":
+        return finish(
+            FailureReason.DV_EXCEEDED, "return: propellant exhausted or allocation infeasible"
+        )
+    if ret.status != PhaseStatus.OK:
         t_w = tick("return", t_w)
-        return finish("docking failed", f"return transfer {ret.status}")
+        return finish(FailureReason.DOCKING_FAILED, f"return transfer {ret.status}")
     dock, dock_speed = ph.dock(ctx, ret, tcfg, scen.return_, mass, failed, rng)
     row["dock_closing_speed_m_s"] = dock_speed
     t_w = tick("return", t_w)
@@ -494,11 +504,11 @@ def run_attempt(
         dau.free_at = dock.t_transferred + scen.fleet.turnaround_s
     if not dock.docked:
         if "propellant" in dock.reason:
-            return finish("dv exceeded", f"docking: {dock.reason}")
-        return finish("docking failed", dock.reason)
+            return finish(FailureReason.DV_EXCEEDED, f"docking: {dock.reason}")
+        return finish(FailureReason.DOCKING_FAILED, dock.reason)
     # sample transfer: the daughter is latched and the sample is aboard (the check)
     if not dock.transferred:
-        return finish("docking failed", "sample transfer failed")
+        return finish(FailureReason.DOCKING_FAILED, "sample transfer failed")
     row["t_transferred_s"] = dock.t_transferred
     row["sample_mass_kg"] = ev["mass_kg"]
     return finish("")

@@ -28,6 +28,7 @@ from ejecta.config import ConfigError
 from ejecta.mission.attempt import COLUMNS, run_attempt
 from ejecta.mission.config import MissionScenario, scenario_from_dict
 from ejecta.mission.context import get_context
+from ejecta.mission.status import CampaignStatus
 from ejecta.results import (
     MANIFEST_NAME,
     check_out_dir,
@@ -311,7 +312,7 @@ def run_campaign(
         "n_batches": n_batches,
         "workers": workers,
         "scheduler": scheduler,
-        "status": "running",
+        "status": CampaignStatus.RUNNING,
     }
     write_manifest(
         out_dir,
@@ -366,7 +367,11 @@ def run_campaign(
         # the manifest says what happened; the batches already written stay and resume
         n, ok = count_attempts(out_dir)
         manifest_extra.update(
-            status="interrupted" if isinstance(err, KeyboardInterrupt) else "failed",
+            status=(
+                CampaignStatus.INTERRUPTED
+                if isinstance(err, KeyboardInterrupt)
+                else CampaignStatus.FAILED
+            ),
             n_attempts_written=n,
             n_success=ok,
             error=f"{type(err).__name__}: {err}"[:500],
@@ -384,7 +389,7 @@ def run_campaign(
     n, ok = count_attempts(out_dir)
     complete = len(done_batches(out_dir)) == n_batches
     manifest_extra.update(
-        status="complete" if complete and not stopped else "partial",
+        status=CampaignStatus.COMPLETE if complete and not stopped else CampaignStatus.PARTIAL,
         n_attempts_written=n,
         n_success=ok,
         wall_s_last_run=time.perf_counter() - t0,

@@ -33,6 +33,7 @@ import numpy as np
 from ejecta import dynamics, lambert
 from ejecta.body import Body
 from ejecta.constants import get_body_constants
+from ejecta.core.rotation import rotate_z
 from ejecta.environment import sample_launches
 from ejecta.environment.config import CameraConfig, ObservationConfig, OrbitConfig, SunConfig
 from ejecta.environment.geometry import sun_direction_N
@@ -54,7 +55,7 @@ __all__ = [
 @dataclass
 class Trajectory:
     """Sampled trajectory: ``times (T,)`` [s] and inertial ``states (T,6)`` [m, m/s]; the last
-    sample is the end (event or cap). ``outcome``: 0 timeout, 1 impact, 2 escape."""
+    sample is the end (event or cap). ``outcome``: an ``ejecta.dynamics.Outcome`` code."""
 
     times: np.ndarray
     states: np.ndarray
@@ -327,9 +328,8 @@ class MissionContext:
             pts = self.body.surface_point(la.ravel(), lo.ravel())[0]
             self._surface_grid = np.linalg.norm(pts, axis=1).reshape(la.shape)
         theta = np.asarray(self.body.rotation_angle(np.asarray(t, dtype=float)))
-        c, s_ = np.cos(theta), np.sin(theta)
-        x = c * r_N[:, 0] + s_ * r_N[:, 1]
-        y = -s_ * r_N[:, 0] + c * r_N[:, 1]
+        r_B = rotate_z(-theta, r_N)
+        x, y = r_B[:, 0], r_B[:, 1]
         lat = np.degrees(np.arctan2(r_N[:, 2], np.hypot(x, y)))
         lon = np.degrees(np.arctan2(y, x))
         i = np.clip(((lat + 90.0) / 2.0).astype(int), 0, 89)
@@ -400,7 +400,7 @@ class MissionContext:
             end = np.concatenate((res.r_end_N[0], res.v_end_N[0]))
             times = np.append(times, t_end)
             states = np.vstack((states.reshape(-1, 6), end))
-        return Trajectory(times, states, int(res.outcome[0]))
+        return Trajectory(times, states, dynamics.Outcome(int(res.outcome[0])))
 
     def lambert(
         self,
@@ -517,8 +517,10 @@ class MissionContext:
         spin: float,
         diameter: float,
         rng: np.random.Generator,
+        misalign_deg: float = 0.0,
     ) -> bool:
-        """One full MuJoCo capture (:func:`ejecta.grappler.run_capture`)."""
+        """One full MuJoCo capture (:func:`ejecta.grappler.run_capture`) of the family member
+        sent for ``diameter``, the rock's spin axis tilted by the contact's misalignment."""
         from ejecta.grappler import run_capture
 
         res = run_capture(
@@ -527,6 +529,7 @@ class MissionContext:
             spin=spin,
             rel_speed=closing_speed,
             seed=int(rng.integers(0, 2**31)),
+            **{"rock.spin_tilt": float(np.radians(misalign_deg))},
         )
         return bool(res["captured"]) and not bool(res.get("crushed", False))
 

@@ -38,6 +38,7 @@ import numpy as np
 
 from ejecta import dynamics
 from ejecta.environment.observation import observe
+from ejecta.lambert import STATUS_OK
 from ejecta.mission.config import (
     FleetConfig,
     GuidanceConfig,
@@ -47,19 +48,9 @@ from ejecta.mission.config import (
     TrackingConfig,
 )
 from ejecta.mission.context import MissionContext, Trajectory
+from ejecta.mission.status import FAILURE_REASONS, PhaseStatus  # noqa: F401 (re-exported)
 from ejecta.nav import TrackResult
 from ejecta.nav import track as nav_track
-
-#: The fixed list of failure reasons (issue 9); ``""`` means success.
-FAILURE_REASONS: tuple[str, ...] = (
-    "not detected",
-    "filter not converged",
-    "no feasible intercept",
-    "dv exceeded",
-    "particle landed first",
-    "capture failed",
-    "docking failed",
-)
 
 #: Standard gravity [m/s^2] of the rocket equation.
 G0 = 9.80665
@@ -254,11 +245,9 @@ def predict(
     for attempt in range(2):
         try:
             return ctx.propagate(r, est[3:], t, max(span, dt), dt)
-        except ValueError as err:
-            if "inside the body" not in str(err) or attempt:
-                if "inside the body" in str(err):
-                    return None
-                raise
+        except dynamics.StartInsideBodyError:
+            if attempt:
+                return None
             rad = float(ctx.surface_radius(r[None], np.array([t]))[0]) + 1.0
             r = r / np.linalg.norm(r) * max(rad, float(np.linalg.norm(r)))
     return None  # pragma: no cover
@@ -343,7 +332,7 @@ def best_transfer(
     budget."""
     t_hi = min(t_dep + guid.tof_max_s, t_latest)
     if t_hi <= t_dep + guid.tof_min_s:
-        return {"status": "late"}
+        return {"status": PhaseStatus.LATE}
     t_arr = np.linspace(t_dep + guid.tof_min_s, t_hi, guid.n_tof)
     tgt = target.state_at(t_arr)
     r1 = np.broadcast_to(craft[:3], (t_arr.size, 3))
@@ -352,7 +341,8 @@ def best_transfer(
     dv_arr = np.linalg.norm(tgt[:, 3:] - v2, axis=1)
     tof = t_arr - t_dep
     rmin = ctx.arc_min_radius(r1, v1, tgt[:, :3], tof)
-    ok = (status == 0) & (rmin >= 0.5 * ctx.radius_ref) & np.isfinite(dv_dep) & np.isfinite(dv_arr)
+    ok = (status == STATUS_OK) & (rmin >= 0.5 * ctx.radius_ref)
+    ok &= np.isfinite(dv_dep) & np.isfinite(dv_arr)
     # propellant-equivalent Delta-v: burns are flown along the layout's most efficient axis
     fac = ctx.dv_factor()
     dv_dep = dv_dep * fac
@@ -366,10 +356,10 @@ def best_transfer(
             chosen = int(k)
             break
     if chosen < 0:
-        return {"status": "infeasible"}
+        return {"status": PhaseStatus.INFEASIBLE}
     k = chosen
     return {
-        "status": "ok" if cost[k] <= guid.dv_budget_m_s else "dv",
+        "status": PhaseStatus.OK if cost[k] <= guid.dv_budget_m_s else PhaseStatus.DV,
         "t_arr": float(t_arr[k]),
         "v1": v1[k].copy(),
         "v2": v2[k].copy(),
@@ -406,18 +396,18 @@ def schedule(
     for d in free:
         tr = best_transfer(ctx, d.state(ctx, t_now), t_now, prediction, guid, t_latest)
         statuses.append(tr["status"])
-        if tr["status"] != "ok":
+        if tr["status"] != PhaseStatus.OK:
             continue
         if policy == "first_free":
             return Assignment(d.index, tr["cost"])
         if best is None or tr["cost"] < best[0]:
             best = (tr["cost"], d.index)
     if best is None:
-        if all(s == "late" for s in statuses):
-            return Assignment(-1, reason="late")
-        if "dv" in statuses:
-            return Assignment(-1, reason="dv")
-        return Assignment(-1, reason="infeasible")
+        if all(s == PhaseStatus.LATE for s in statuses):
+            return Assignment(-1, reason=PhaseStatus.LATE)
+        if PhaseStatus.DV in statuses:
+            return Assignment(-1, reason=PhaseStatus.DV)
+        return Assignment(-1, reason=PhaseStatus.INFEASIBLE)
     return Assignment(best[1], best[0])
 
 
@@ -526,7 +516,7 @@ def track(
         cfg,
         rng,
         cfg.converge_pos_m,
-        landed=bool(truth.outcome == 1 and truth.t_end <= t_stop + 1e-9),
+        landed=bool(truth.outcome == dynamics.Outcome.IMPACT and truth.t_end <= t_stop + 1e-9),
     )
     fx = np.asarray(res.filter.x)
     fP = np.asarray(res.filter.P)
@@ -588,7 +578,7 @@ def navigate(
 class Intercept:
     """Planned and flown intercept: status, times, burns and the hand-over to the terminal."""
 
-    status: str  # ok | late | infeasible | dv | crashed | propellant
+    status: str  # a PhaseStatus: ok | late | landed | infeasible | dv | crashed | propellant
     t_depart: float = np.nan
     t_arrive: float = np.nan
     t_handover: float = np.nan
@@ -634,15 +624,15 @@ def plan_intercept(
     span = guid.tof_max_s + guid.arrival_margin_s + 2 * dt_sample
     pred = predict(ctx, nav.particle, t_dep, span, dt_sample)
     if pred is None:
-        return Intercept("late", t_depart=t_dep)
+        return Intercept(PhaseStatus.LATE, t_depart=t_dep)
     tr = best_transfer(
         ctx, nav.craft, t_dep, pred, guid, pred.t_end - guid.arrival_margin_s, planner=True
     )
-    if tr["status"] != "ok":
+    if tr["status"] != PhaseStatus.OK:
         return Intercept(tr["status"], t_depart=t_dep)
     t_arr = tr["t_arr"]
     t_hand = max(t_dep + 1.0, t_arr - handover_s)
-    out = Intercept("ok", t_dep, t_arr, t_hand, r_min=tr["r_min"], planned=tr)
+    out = Intercept(PhaseStatus.OK, t_dep, t_arr, t_hand, r_min=tr["r_min"], planned=tr)
     epochs = replan_epochs(t_dep, t_hand, guid.replan_interval_s, guid.min_replan_tof_s)
     if epochs.size == 0:
         epochs = np.array([t_dep])
@@ -650,13 +640,13 @@ def plan_intercept(
     prograde = tr["prograde"]
     for j, tk in enumerate(np.append(epochs, t_hand)):
         if truth.t_end < tk:  # the world: the particle's flight ended before this epoch
-            out.status = "landed"
+            out.status = PhaseStatus.LANDED
             return out
         if tk > t:
             seg = ctx.propagate(r, v, t, tk - t, min(dt_sample, tk - t))
             out.path.append(seg)
-            if seg.outcome == 1 or seg.t_end < tk - 1e-6:
-                out.status = "crashed"
+            if seg.outcome == dynamics.Outcome.IMPACT or seg.t_end < tk - 1e-6:
+                out.status = PhaseStatus.CRASHED
                 return out
             nav = navigate(ctx, nav, seg, truth, tk, trk_cfg, rng)
             # the filter stopped at the particle's end of flight: coast the estimate on
@@ -681,7 +671,7 @@ def plan_intercept(
         burn = np.asarray(v_req) - nav.craft[3:]
         phase = "intercept" if j == 0 else "midcourse"
         if not mass.burn(ctx, burn, phase, failed):
-            out.status = "propellant"
+            out.status = PhaseStatus.PROPELLANT
             return out
         v = v + burn
         x = nav.x.copy()
@@ -805,7 +795,9 @@ def capture(
             return False, "outside capture envelope", np.nan
         ok = bool(rng.random() < p)
         return ok, "" if ok else f"grappler did not hold the rock (envelope p={p:.2f})", p
-    ok = ctx.capture_mujoco(term.offset_m, term.rel_speed_m_s, term.rel_spin_rad_s, diameter, rng)
+    ok = ctx.capture_mujoco(
+        term.offset_m, term.rel_speed_m_s, term.rel_spin_rad_s, diameter, rng, term.align_err_deg
+    )
     return ok, "" if ok else "grappler did not hold the rock (mujoco)", np.nan
 
 
@@ -814,7 +806,7 @@ def capture(
 class Return:
     """Return transfer to the mothership, up to the docking hand-over."""
 
-    status: str  # ok | infeasible | dv | crashed | propellant
+    status: str  # a PhaseStatus: ok | infeasible | dv | crashed | propellant
     dv: float = 0.0
     t_depart: float = np.nan
     t_arrive: float = np.nan
@@ -854,7 +846,7 @@ def return_transfer(
     r1 = np.broadcast_to(est[:3], (t_arr.size, 3))
     v1, v2, status, pro = lambert_both(ctx, est, r1, ms, t_arr - t0, planner=False)
     rmin = ctx.arc_min_radius(r1, v1, ms[:, :3], t_arr - t0)
-    ok = (status == 0) & (rmin >= 0.5 * ctx.radius_ref)
+    ok = (status == STATUS_OK) & (rmin >= 0.5 * ctx.radius_ref)
     fac = ctx.dv_factor()
     cost = fac * np.where(
         ok, np.linalg.norm(v1 - est[3:], axis=1) + np.linalg.norm(ms[:, 3:] - v2, axis=1), np.inf
@@ -876,22 +868,22 @@ def return_transfer(
             dt_sample, need,
         )  # fmt: skip
     if k < 0:
-        return Return("infeasible", t_depart=t0)
+        return Return(PhaseStatus.INFEASIBLE, t_depart=t0)
     if cost[k] > guid.dv_budget_m_s:
-        return Return("dv", dv=float(cost[k]), t_depart=t0)
+        return Return(PhaseStatus.DV, dv=float(cost[k]), t_depart=t0)
     ta = float(t_arr[k])
     t_hand = max(t0 + 1.0, ta - handover_s)
-    out = Return("ok", t_depart=t0, t_arrive=ta, t_handover=t_hand)
+    out = Return(PhaseStatus.OK, t_depart=t0, t_arrive=ta, t_handover=t_hand)
     dv0 = mass.dv.get("return", 0.0)
     burn = v1[k] - est[3:]
     if not mass.burn(ctx, burn, "return", failed):
-        return Return("propellant", t_depart=t0)
+        return Return(PhaseStatus.PROPELLANT, t_depart=t0)
     r, v = craft_true[:3].copy(), craft_true[3:] + burn
     t_mid = 0.5 * (t0 + t_hand)
     seg = ctx.propagate(r, v, t0, t_mid - t0, dt_sample)
     out.path.append(seg)
-    if seg.outcome == 1 or seg.t_end < t_mid - 1e-6:
-        out.status = "crashed"
+    if seg.outcome == dynamics.Outcome.IMPACT or seg.t_end < t_mid - 1e-6:
+        out.status = PhaseStatus.CRASHED
         return out
     r, v = seg.states[-1, :3], seg.states[-1, 3:]
     est, P = craft_fix(seg.states[-1], trk_cfg, rng)
@@ -899,13 +891,13 @@ def return_transfer(
     if v1b is not None:
         burn = v1b - est[3:]
         if not mass.burn(ctx, burn, "return", failed):
-            out.status = "propellant"
+            out.status = PhaseStatus.PROPELLANT
             return out
         v = v + burn
     seg = ctx.propagate(r, v, t_mid, t_hand - t_mid, dt_sample)
     out.path.append(seg)
-    if seg.outcome == 1 or seg.t_end < t_hand - 1e-6:
-        out.status = "crashed"
+    if seg.outcome == dynamics.Outcome.IMPACT or seg.t_end < t_hand - 1e-6:
+        out.status = PhaseStatus.CRASHED
         return out
     out.craft_true = seg.states[-1].copy()
     out.craft_est, out.craft_cov = craft_fix(out.craft_true, trk_cfg, rng)
@@ -937,7 +929,7 @@ def _return_via_waypoint(
     r1 = np.broadcast_to(est[:3], (tof.size, 3))
     tgt = np.broadcast_to(np.r_[wp, 0.0, 0.0, 0.0], (tof.size, 6))
     v1, _v2, status, _pro = lambert_both(ctx, est, r1, tgt, tof, planner=False)
-    cost = np.where(status == 0, np.linalg.norm(v1 - est[3:], axis=1), np.inf)
+    cost = np.where(status == STATUS_OK, np.linalg.norm(v1 - est[3:], axis=1), np.inf)
     k = -1
     for j in np.argsort(cost)[:8]:
         if not np.isfinite(cost[j]):
@@ -946,17 +938,17 @@ def _return_via_waypoint(
             k = int(j)
             break
     if k < 0:
-        return Return("infeasible", t_depart=t0)
+        return Return(PhaseStatus.INFEASIBLE, t_depart=t0)
     if ctx.dv_factor() * cost[k] > guid.dv_budget_m_s:
-        return Return("dv", dv=float(ctx.dv_factor() * cost[k]), t_depart=t0)
+        return Return(PhaseStatus.DV, dv=float(ctx.dv_factor() * cost[k]), t_depart=t0)
     dv0 = mass.dv.get("return", 0.0)
     burn = v1[k] - est[3:]
     if not mass.burn(ctx, burn, "return", failed):
-        return Return("propellant", t_depart=t0)
+        return Return(PhaseStatus.PROPELLANT, t_depart=t0)
     t1 = t0 + float(tof[k])
     seg = ctx.propagate(craft_true[:3], craft_true[3:] + burn, t0, t1 - t0, dt_sample)
-    if seg.outcome == 1 or seg.t_end < t1 - 1e-6:
-        return Return("crashed", t_depart=t0, path=[seg])
+    if seg.outcome == dynamics.Outcome.IMPACT or seg.t_end < t1 - 1e-6:
+        return Return(PhaseStatus.CRASHED, t_depart=t0, path=[seg])
     out = return_transfer(
         ctx, seg.states[-1], t1, cfg, guid, trk_cfg, mass, rng, handover_s, failed, dt_sample,
         via_waypoint=False,

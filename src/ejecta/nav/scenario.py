@@ -15,6 +15,7 @@ import numpy as np
 
 from ejecta.constants import get_body_constants
 from ejecta.core import nav as _k
+from ejecta.core.rotation import rot_z_matrix
 from ejecta.nav.config import NavScenario
 
 #: RK4 step of the point-mass truth [s]
@@ -60,7 +61,7 @@ def circular_orbit(
     i, raan, u = np.radians([incl_deg, raan_deg, u_deg])
     p = np.array([np.cos(u), np.sin(u), 0.0])
     q = np.array([-np.sin(u), np.cos(u), 0.0])
-    Rz = np.array([[np.cos(raan), -np.sin(raan), 0], [np.sin(raan), np.cos(raan), 0], [0, 0, 1]])
+    Rz = rot_z_matrix(raan)
     Rx = np.array([[1, 0, 0], [0, np.cos(i), -np.sin(i)], [0, np.sin(i), np.cos(i)]])
     C = Rz @ Rx
     return np.r_[radius * (C @ p), np.sqrt(mu / radius) * (C @ q)]
