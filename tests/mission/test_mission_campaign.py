@@ -166,3 +166,14 @@ def test_interrupt_marks_the_manifest_and_prints_the_resume_command(tmp_path, mo
     assert res.exit_code == 130
     assert f"ejecta mission run --resume {out}" in res.output
     assert f"{N_EVENTS} attempts written" in res.output
+
+
+def test_hundred_attempt_campaign_figure(tmp_path):
+    """README / CHANGELOG: 100 attempts of the default scenario, seed 7, return 14 (14 %,
+    Wilson 95 % [8.5, 22.1] %). Seeded: the count may only improve."""
+    scen = load_scenario(
+        REPO / "scenarios" / "mission_default.toml", **{"campaign.events": 100, "campaign.seed": 7}
+    )
+    res = run_campaign(scen, tmp_path, workers=1, progress=False)
+    assert res.n_attempts == 100
+    assert res.n_success >= 14
