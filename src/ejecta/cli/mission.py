@@ -103,9 +103,13 @@ def run_cmd(
             True,
         )
     else:
+        from ejecta.stats import wilson_interval
+
+        lo, hi = wilson_interval(res.n_success, res.n_attempts)
         typer.echo(
             f"{res.n_attempts} attempts, {res.n_success} captured and returned "
-            f"({100 * res.success_rate:.1f}%) -> {res.out_dir}"
+            f"({100 * res.success_rate:.1f}%, Wilson 95% [{100 * lo:.1f}, {100 * hi:.1f}]%) "
+            f"-> {res.out_dir}"
         )
     if report:
         from ejecta.app.report import write_report
