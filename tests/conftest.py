@@ -89,6 +89,12 @@ def _require_chromium_fixture() -> str:
     return require_chromium()
 
 
+@pytest.fixture(name="chromium_flags")
+def _chromium_flags_fixture() -> tuple[str, ...]:
+    """The command-line flags every headless Chromium check starts with."""
+    return CHROMIUM_FLAGS
+
+
 @pytest.fixture(name="chromium_probe")
 def _chromium_probe_fixture():
     """:func:`chromium_probe` as a fixture (test modules cannot import from conftest reliably:

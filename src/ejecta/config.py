@@ -130,8 +130,12 @@ def apply_overrides(model: M, overrides: Mapping[str, Any], source: str = "overr
         for depth, part in enumerate(parts):
             fields = getattr(type(current), "model_fields", None)
             if fields is not None and part not in fields:
-                where = ".".join(parts[: depth + 1])
-                raise ConfigError(f"invalid {source}: {where}: unknown key")
+                # a field spelled by its alias (e.g. "return" for ``return_``)
+                names = {f.alias: n for n, f in fields.items() if f.alias}
+                if part not in names:
+                    where = ".".join(parts[: depth + 1])
+                    raise ConfigError(f"invalid {source}: unknown scenario key {where!r}")
+                part = names[part]
             if depth == len(parts) - 1:
                 node[part] = value
                 break

@@ -1,6 +1,5 @@
 """The campaign report: files, numbers, and rendering in headless Chromium."""
 
-import re
 import subprocess
 
 import pytest
@@ -10,18 +9,7 @@ from ejecta.cli import app
 from ejecta.mission import load_scenario
 from ejecta.mission.analysis import representative_attempt
 from ejecta.mission.campaign import load_attempts, run_campaign
-from ejecta.plotting.mission import wilson_interval
-
-CHROMIUM_FLAGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
+from ejecta.stats import wilson_interval
 
 
 @pytest.fixture(scope="module")
@@ -58,37 +46,27 @@ def test_report_files_and_numbers(report):
     assert 'id="trajectory-3d"' in html
 
 
-def test_report_renders_in_headless_chromium(report, tmp_path, require_chromium, chromium_probe):
+def test_report_renders_in_headless_chromium(
+    report, tmp_path, require_chromium, chromium_probe, chromium_flags
+):
     exe = require_chromium  # fails in CI when chromium is missing, skips (and says so) elsewhere
     probe = chromium_probe(exe, report / "report" / "index.html", tmp_path)
+    # the page's own marks: rendered, no JS error; every figure decoded; plotly drew the 3D view
     assert probe["rendered"] == "ok", probe
     assert not probe["js_error"], probe
     assert len(probe["images"]) >= 5 and not probe["broken"], probe
     plots = [p for p in probe["plots"] if p["traces"] > 0 and (p["svg"] or p["canvas"])]
-    assert plots, probe  # plotly drew the 3D view
-    page = (report / "report" / "index.html").resolve().as_uri()
-    cmd = [
-        exe,
-        *CHROMIUM_FLAGS,
-        f"--user-data-dir={tmp_path / 'profile'}",
-        "--virtual-time-budget=10000",
-        "--dump-dom",
-        page,
-    ]
-    dom = subprocess.run(cmd, capture_output=True, text=True, timeout=180).stdout
-    assert 'data-rendered="ok"' in dom, dom[-2000:]
-    assert "data-js-error" not in dom
-    assert re.search(r'class="[^"]*js-plotly-plot', dom)  # plotly drew the 3D view
+    assert plots, probe
     shot = tmp_path / "shot.png"
     subprocess.run(
         [
             exe,
-            *CHROMIUM_FLAGS,
+            *chromium_flags,
             f"--user-data-dir={tmp_path / 'profile2'}",
             "--virtual-time-budget=10000",
             f"--screenshot={shot}",
             "--window-size=1000,1400",
-            page,
+            (report / "report" / "index.html").resolve().as_uri(),
         ],
         capture_output=True,
         timeout=180,

@@ -203,30 +203,8 @@ def step_drives_numpy(
     holding_torque: float,
     dt: float,
 ) -> None:
-    """Reference (numpy) implementation of :func:`step_drives`, kept for the equality test.
-
-    Parameters
-    ----------
-    setpoint, q, qdot, tau : (n,) arrays
-        Set-points (lock angle when held) [rad], measured angles [rad] and rates [rad/s],
-        drive torques [N m].
-    mode : (n,) int array
-        HOLD, DRIVE, FOLLOW or SLIP.
-    target : (n,) array
-        Angle each DRIVE joint moves towards [rad].
-    vel : (n,) array
-        Current set-point speed of each DRIVE joint [rad/s].
-    stall_count : (n,) int array
-        Consecutive periods each motor-on joint has spent at its stall limit.
-    speed, accel : float
-        Drive speed [rad/s] and spin-up/braking rate [rad/s^2].
-    stall_torque : float or (n,) array
-        Servo force limit of motor-on joints [N m] (the closing phase passes the grip torque).
-    holding_torque : float
-        Self-locking limit [N m].
-    dt : float
-        Control period [s].
-    """
+    """Reference (numpy) implementation of :func:`step_drives` (same parameters), kept as the
+    oracle of the equality test of the compiled kernel."""
     if not mode.any():  # every joint held (HOLD == 0): only the self-locking limit can act
         if not (np.abs(tau) > holding_torque).any():
             stall_count[:] = 0

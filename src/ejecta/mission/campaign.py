@@ -314,16 +314,20 @@ def run_campaign(
         "scheduler": scheduler,
         "status": CampaignStatus.RUNNING,
     }
-    write_manifest(
-        out_dir,
-        seed=camp.seed,
-        config=scenario.model_dump(mode="json", by_alias=True),
-        command=command,
-        extra=manifest_extra,
-    )
+    config = scenario.model_dump(mode="json", by_alias=True)
+
+    def record(status: CampaignStatus, **fields: Any) -> None:
+        """Write the manifest with the campaign's status and counts so far."""
+        n, ok = count_attempts(out_dir)
+        manifest_extra.update(status=status, n_attempts_written=n, n_success=ok, **fields)
+        write_manifest(
+            out_dir, seed=camp.seed, config=config, command=command, extra=manifest_extra
+        )
+
+    write_manifest(out_dir, seed=camp.seed, config=config, command=command, extra=manifest_extra)
     n0, ok0 = count_attempts(out_dir)
     bar = _Progress(progress, camp.events, n0, ok0)
-    scen_json = json.dumps(scenario.model_dump(mode="json", by_alias=True))
+    scen_json = json.dumps(config)
     written = 0
     stopped = False
     # generous timeouts: on a loaded machine workers start slowly (numba caches, shape tables),
@@ -365,40 +369,18 @@ def run_campaign(
                         break
     except BaseException as err:
         # the manifest says what happened; the batches already written stay and resume
-        n, ok = count_attempts(out_dir)
-        manifest_extra.update(
-            status=(
-                CampaignStatus.INTERRUPTED
-                if isinstance(err, KeyboardInterrupt)
-                else CampaignStatus.FAILED
-            ),
-            n_attempts_written=n,
-            n_success=ok,
+        interrupted = isinstance(err, KeyboardInterrupt)
+        record(
+            CampaignStatus.INTERRUPTED if interrupted else CampaignStatus.FAILED,
             error=f"{type(err).__name__}: {err}"[:500],
-        )
-        write_manifest(
-            out_dir,
-            seed=camp.seed,
-            config=scenario.model_dump(mode="json", by_alias=True),
-            command=command,
-            extra=manifest_extra,
         )
         raise
     finally:
         bar.close()
-    n, ok = count_attempts(out_dir)
     complete = len(done_batches(out_dir)) == n_batches
-    manifest_extra.update(
-        status=CampaignStatus.COMPLETE if complete and not stopped else CampaignStatus.PARTIAL,
-        n_attempts_written=n,
-        n_success=ok,
+    record(
+        CampaignStatus.COMPLETE if complete and not stopped else CampaignStatus.PARTIAL,
         wall_s_last_run=time.perf_counter() - t0,
     )
-    write_manifest(
-        out_dir,
-        seed=camp.seed,
-        config=scenario.model_dump(mode="json", by_alias=True),
-        command=command,
-        extra=manifest_extra,
-    )
+    n, ok = manifest_extra["n_attempts_written"], manifest_extra["n_success"]
     return CampaignResult(out_dir, n, ok, written, len(done), time.perf_counter() - t0)

@@ -11,7 +11,7 @@ from typing import Any, Literal
 
 from pydantic import Field, model_validator
 
-from ejecta.config import ConfigError, StrictModel, load_toml, validate_config
+from ejecta.config import StrictModel, apply_overrides, load_toml, validate_config
 from ejecta.mission.terminal import TerminalConfig as SimTerminalConfig
 
 
@@ -240,18 +240,7 @@ def load_scenario(path: str | Path | None = None, **overrides: Any) -> MissionSc
     """
     scen = MissionScenario() if path is None else load_toml(path, MissionScenario)
     if overrides:
-        data = scen.model_dump(mode="json", by_alias=True)
-        for key, value in overrides.items():
-            parts = key.split(".")
-            node = data
-            for p in parts[:-1]:
-                if p not in node or not isinstance(node[p], dict):
-                    raise ConfigError(f"unknown scenario key {key!r}")
-                node = node[p]
-            if parts[-1] not in node:
-                raise ConfigError(f"unknown scenario key {key!r}")
-            node[parts[-1]] = value
-        scen = validate_config(MissionScenario, data, source=str(path or "<defaults>"))
+        scen = apply_overrides(scen, overrides, source=str(path or "<defaults>"))
     return scen
 
 

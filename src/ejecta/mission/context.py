@@ -543,24 +543,15 @@ class MissionContext:
         burn whose attitude is free. Searched over the thrust axes and 26 cube directions;
         cached per failed thruster."""
         from ejecta.thrusters import delta_v_plan
+        from ejecta.thrusters.geometry import CUBE_DIRECTIONS
 
         if failed not in self._best_dir:
             layout = self.layout
-            cube = np.array(
-                [
-                    (i, j, k)
-                    for i in (-1, 0, 1)
-                    for j in (-1, 0, 1)
-                    for k in (-1, 0, 1)
-                    if (i, j, k) != (0, 0, 0)
-                ],
-                dtype=float,
-            )
             cand = np.vstack(
                 (
                     -np.asarray(layout.directions, dtype=float),
                     np.asarray(layout.directions, dtype=float),
-                    cube,
+                    CUBE_DIRECTIONS,
                 )
             )
             cand /= np.linalg.norm(cand, axis=1, keepdims=True)

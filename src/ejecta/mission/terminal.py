@@ -110,6 +110,7 @@ from ejecta.thrusters import (
     positive_null_vector,
 )
 from ejecta.thrusters.allocation import G0, LPAllocator
+from ejecta.thrusters.geometry import CUBE_DIRECTIONS
 
 StateFn = Callable[[float], np.ndarray]
 #: The attitude loop's bandwidth is kept below this over the control period (sampled PD).
@@ -336,17 +337,6 @@ class _Actuation:
 
 _ACT_CACHE: dict[tuple, _Actuation] = {}
 
-_CUBE = np.array(
-    [
-        (i, j, k)
-        for i in (-1, 0, 1)
-        for j in (-1, 0, 1)
-        for k in (-1, 0, 1)
-        if (i, j, k) != (0, 0, 0)
-    ],
-    dtype=float,
-)
-
 
 def _actuation(cfg: TerminalConfig) -> _Actuation:
     key = (cfg.layout, cfg.allocator, cfg.failed_thruster, cfg.max_thrust_n)
@@ -383,7 +373,7 @@ def _actuation(cfg: TerminalConfig) -> _Actuation:
     kind = 0 if cfg.allocator == "lp" else 1
     # worst-direction pure-force capability [N] over the 26 cube directions
     cap = np.inf
-    for d in _CUBE / np.linalg.norm(_CUBE, axis=1, keepdims=True):
+    for d in CUBE_DIRECTIONS:
         big = 100.0 * layout.f_ref
         wn = np.concatenate([big * d / wscale[:3], np.zeros(3)])
         _x, scale, ok = tk.allocate(

@@ -311,6 +311,22 @@ def available_layouts() -> list[str]:
     return sorted(p.name[:-5] for p in root.iterdir() if p.name.endswith(".json"))
 
 
+#: The 26 unit directions towards the faces, edges and corners of a cube: the candidate force
+#: directions that layout searches (best burn axis, worst-direction capability) try.
+CUBE_DIRECTIONS = np.array(
+    [
+        (i, j, k)
+        for i in (-1, 0, 1)
+        for j in (-1, 0, 1)
+        for k in (-1, 0, 1)
+        if (i, j, k) != (0, 0, 0)
+    ],
+    dtype=float,
+)
+CUBE_DIRECTIONS /= np.linalg.norm(CUBE_DIRECTIONS, axis=1, keepdims=True)
+CUBE_DIRECTIONS.setflags(write=False)
+
+
 def load_layout(name: str) -> ThrusterSet:
     """Load a shipped layout by name (see :func:`available_layouts`) or a .json / .toml path."""
     p = Path(name)
