@@ -33,7 +33,6 @@ import numpy as np
 from ejecta import dynamics, lambert
 from ejecta.body import Body
 from ejecta.constants import get_body_constants
-from ejecta.core.rotation import rotate_z
 from ejecta.environment import sample_launches
 from ejecta.environment.config import CameraConfig, ObservationConfig, OrbitConfig, SunConfig
 from ejecta.environment.geometry import sun_direction_N
@@ -327,8 +326,7 @@ class MissionContext:
             la, lo = np.meshgrid(lat, lon, indexing="ij")
             pts = self.body.surface_point(la.ravel(), lo.ravel())[0]
             self._surface_grid = np.linalg.norm(pts, axis=1).reshape(la.shape)
-        theta = np.asarray(self.body.rotation_angle(np.asarray(t, dtype=float)))
-        r_B = rotate_z(-theta, r_N)
+        r_B = self.body.to_body_fixed(np.asarray(t, dtype=float), r_N)
         x, y = r_B[:, 0], r_B[:, 1]
         lat = np.degrees(np.arctan2(r_N[:, 2], np.hypot(x, y)))
         lon = np.degrees(np.arctan2(y, x))
