@@ -35,6 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from _common import Targets, machine_load
+from ejecta.config import apply_overrides
 
 REPO = Path(__file__).resolve().parents[1]
 V20 = (
@@ -152,7 +153,7 @@ def main():
     rows = np.sort(rng.choice(n, size=min(n_ref, n), replace=False))
     h_ref = args.ref_hours * 3600.0
     sub = table.iloc[rows]
-    dyn_ref = dyn.model_copy(update={"t_max_s": h_ref})
+    dyn_ref = apply_overrides(dyn, {"t_max_s": h_ref})
     propagate_launches(sub.iloc[:1], body, dyn_ref, SunConfig(), None)  # warm
     tic = time.perf_counter()
     mine = propagate_launches(sub, body, dyn_ref, SunConfig(), None)

@@ -15,9 +15,19 @@ Side by side in one process, on the design the mission sends for the issue's che
   the contact-rich states a capture spends its time in, so the gap between "ours" and it is our
   own overhead.
 
-Where the time goes (issue 14, item 5): the controller's per-period Python (~250 us a period,
-as much as the physics) is now compiled (:mod:`ejecta.grappler.kernels`); what remains is
-MuJoCo's own step in contact-rich states, ~2x the cost of the stowed anchor's step.
+Where the time goes (issue 14, item 5; cProfile and MuJoCo's timers on the check case, before
+this round): ``mj_step`` was ~85 % of a capture's wall time (per step: narrow phase of the rock
+mesh against the links ~25 %, constraint solver with the 36 joint locks ~30 %), half of it in
+the cage test's nine pulls (now on the rigid held scene,
+:func:`ejecta.grappler.model.build_held_model`, 2-4x cheaper a step); the controller's Python
+per period most of the rest (now one compiled call before and one after the physics substeps,
+logging into preallocated rows). Levers measured and not taken (check case, 2 ms step, 6 seeds, same
+outcomes; sim s per wall s relative to Newton / elliptic / condim 4 / dense / implicitfast):
+collision filtering (no link-bus 1.0x, no link-link 0.86x, link-rock only 0.88x: the narrow
+phase's cost is the rock mesh against the links), CG 0.70x, PGS 0.19x, sparse Jacobian 0.90x,
+tolerance 1e-6 1.0x, pyramidal cone with condim 3 1.02x, explicit Euler 1.15x (the servo's
+damping would turn explicit). The step is 2 ms for the check rock (contact time constant
+4.2 ms from the pad's Hertz impact, :func:`ejecta.grappler.model.contact_timeconst`).
 
 Prints the ratios and exits non-zero when ours is below the target of
 :data:`TARGET_SIM_S_PER_WALL_S` simulated s per wall s (issue 14). Optional sweep throughput
@@ -25,9 +35,10 @@ Prints the ratios and exits non-zero when ours is below the target of
 
 ``--convergence N`` also runs the timestep study of issue 14 item 1 on N contacts drawn from the
 paper population (seed 123; each at its geometric step, at half of it, and at the geometric step
-with the rock's initial offset moved by 0.1 um, the chaotic floor) and prints how many outcomes
-change and how much single peaks move (the numbers quoted in
-``tests/grappler/test_grappler_convergence.py``; N = 40 takes ~3 min).
+with the rock's initial offset moved by 0.1 um) and prints how many outcomes change (with the
+Wilson interval; target <= 2 %) and how much the peak force and pressure move: per case (the
+issue's 10 %) and as the median of the paired ratios with a bootstrap interval (the numbers
+quoted in ``tests/grappler/test_grappler_convergence.py``; N = 50 takes ~3-6 min).
 
 Usage: ``.venv/bin/python benchmarks/bench_grappler.py [--quick] [--sweep] [--convergence N]``;
 writes ``results/bench/grappler.json``.
@@ -84,11 +95,18 @@ def controller_only(sc) -> tuple[float, float]:
     return d.time / wall, d.time
 
 
-def convergence_study(n: int) -> dict[str, object]:
-    """Halving the step vs a 0.1 um nudge of the initial offset on ``n`` paper contacts."""
-    import math
-
+def _paired_ratio(a, b, rng):
+    """Median of the per-case ratios b/a and its bootstrap 95 % interval (cases resampled)."""
     import numpy as np
+
+    ratio = b / a
+    boot = [np.median(rng.choice(ratio, ratio.size)) for _ in range(2000)]
+    return float(np.median(ratio)), [float(x) for x in np.quantile(boot, [0.025, 0.975])]
+
+
+def convergence_rows(n: int) -> list[tuple[dict, dict, dict]]:
+    """(geometric step, half step, geometric step nudged by 0.1 um) for ``n`` paper contacts."""
+    import math
 
     from ejecta.grappler.model import geometric_timestep
     from ejecta.grappler.population import sample_contacts
@@ -114,6 +132,24 @@ def convergence_study(n: int) -> dict[str, object]:
                 run_capture(scenario_with(offset=off + 1e-7, **kw)),
             )
         )
+    return rows
+
+
+def convergence_study(n: int) -> dict[str, object]:
+    """Halving the step vs a 0.1 um nudge of the initial offset on ``n`` paper contacts.
+
+    Outcomes: cases whose captured / crushed result changes (issue: <= 2 %), with the Wilson
+    95 % interval. Peak force and pressure, per case (the issue's reading: every case within
+    10 %): the fraction of cases within 10 % and the median |change|; and, as the robust
+    statistic of a chaotic quantity, the median of the paired ratios (half step / geometric
+    step) with its bootstrap 95 % interval, and the ratio of the set medians.
+    """
+    import numpy as np
+
+    from ejecta.stats import wilson_interval
+
+    rows = convergence_rows(n)
+    rng = np.random.default_rng(0)
 
     def changed(j: int) -> int:
         return sum(
@@ -121,26 +157,41 @@ def convergence_study(n: int) -> dict[str, object]:
         )
 
     out: dict[str, object] = {"n": n, "changed_halving": changed(1), "changed_nudge": changed(2)}
+    lo, hi = wilson_interval(np.array([changed(1)]), np.array([n]))
+    out["changed_halving_wilson95"] = [float(lo[0]), float(hi[0])]
+    out["captured"] = [sum(bool(r[j]["captured"]) for r in rows) for j in range(3)]
     for key in ("peak_contact_force_n", "peak_contact_pressure_pa"):
         a = np.array([r[0][key] for r in rows])
         ok = a > 0
         for j, name in ((1, "halving"), (2, "nudge")):
             b = np.array([r[j][key] for r in rows])
-            lr = np.log(b[ok] / a[ok])
-            out[f"{key}_{name}_median_abs_pct"] = 100 * (math.exp(np.median(np.abs(lr))) - 1)
-            out[f"{key}_{name}_range_pct"] = [100 * (math.exp(x) - 1) for x in (lr.min(), lr.max())]
-            out[f"{key}_{name}_set_median_pct"] = 100 * (np.median(b) / np.median(a) - 1)
+            ok_j = ok & (b > 0)
+            lr = np.log(b[ok_j] / a[ok_j])
+            pre = f"{key}_{name}"
+            out[f"{pre}_within10_fraction"] = float(np.mean(np.abs(lr) <= np.log(1.1)))
+            out[f"{pre}_median_abs_pct"] = 100 * (np.exp(np.median(np.abs(lr))) - 1)
+            out[f"{pre}_range_pct"] = [100 * (np.exp(x) - 1) for x in (lr.min(), lr.max())]
+            med, ci = _paired_ratio(a[ok_j], b[ok_j], rng)
+            out[f"{pre}_paired_median_ratio"] = med
+            out[f"{pre}_paired_median_ratio_ci95"] = ci
+            out[f"{pre}_set_median_pct"] = 100 * (np.median(b) / np.median(a) - 1)
     print(
         f"convergence on {n} paper contacts: outcomes changed by halving the step "
-        f"{out['changed_halving']}, by a 0.1 um nudge {out['changed_nudge']}"
+        f"{out['changed_halving']} ({100 * out['changed_halving'] / n:.1f} %, Wilson 95 % "
+        f"[{100 * lo[0]:.1f}, {100 * hi[0]:.1f}] %; target <= 2 %), by a 0.1 um nudge "
+        f"{out['changed_nudge']}; captured {out['captured']} (step, half, nudged)"
     )
     for key in ("peak_contact_force_n", "peak_contact_pressure_pa"):
         for name in ("halving", "nudge"):
-            lo, hi = out[f"{key}_{name}_range_pct"]
+            pre = f"{key}_{name}"
+            lo_, hi_ = out[f"{pre}_range_pct"]
+            c_lo, c_hi = out[f"{pre}_paired_median_ratio_ci95"]
             print(
-                f"  {key} {name:8s}: per case {lo:+.0f} .. {hi:+.0f} %, median |change| "
-                f"{out[f'{key}_{name}_median_abs_pct']:.0f} %, set median "
-                f"{out[f'{key}_{name}_set_median_pct']:+.1f} %"
+                f"  {key} {name:8s}: per case {lo_:+.0f} .. {hi_:+.0f} %, within 10 % "
+                f"{100 * out[f'{pre}_within10_fraction']:.0f} % of cases, median |change| "
+                f"{out[f'{pre}_median_abs_pct']:.0f} %; paired median ratio "
+                f"{out[f'{pre}_paired_median_ratio']:.3f} [{c_lo:.3f}, {c_hi:.3f}], set median "
+                f"{out[f'{pre}_set_median_pct']:+.1f} %"
             )
     return out
 

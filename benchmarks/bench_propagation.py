@@ -25,8 +25,15 @@ C. heyoka (issue 20 item 5): what a navigation filter's prediction or a guidance
 
 Targets (issue 20; exit 1 when one is missed, exit 2 when heyoka cannot be imported):
 ``propagate_batch`` on 2 threads >= 20x faster than A and >= 5x faster than B, at the same
-tolerance; SciPy's position at our impact times within 5 mm of the surface (the same impacts,
-to half the diameter of the smallest 1 cm particle; measured 1.9 mm in a quick run).
+tolerance; identical impact facets; and at our impact times, our position within max(5 mm,
+2 x SciPy's own error) of a reference integration at rtol / 1000 (SciPy, same kernel). The
+former fixed limit (SciPy's position within 5 mm of the surface at our impact times) was our
+own and not physical: both are DOP853 at rtol 1e-10, whose global error grows with the flight,
+so the limit is now scaled by SciPy's own error on the same particle. Measured (issue 20, 200
+particles): median errors alike (ours 1.9e-5 m, SciPy 1.5e-5 m), but on the worst particle (a
+44 h flight, 164 of our steps) ours is 3.1 cm from the reference and SciPy 6.6 mm: our step
+control is looser than SciPy's at the same rtol on long flights (fewer steps), a real gap, not
+chaos alone. The gap to the surface is still printed.
 
     .venv/bin/python benchmarks/bench_propagation.py [--quick] [--n 200] [--gravity fast]
 """
@@ -47,6 +54,13 @@ from _common import Targets, machine_load, require_anchor
 from ejecta.body import Body
 from ejecta.core import surface as S
 from ejecta.dynamics import Outcome, eom, propagate_batch, surface_grid
+
+#: The reference for the impact check integrates at rtol / REF_TIGHTEN (and atol likewise).
+REF_TIGHTEN = 1e3
+#: Our impact point may be this far from the reference, or ERR_FACTOR x SciPy's own distance
+#: from it at the benchmark tolerance, whichever is larger (half the smallest 1 cm particle).
+IMPACT_FLOOR_M = 5e-3
+ERR_FACTOR = 2.0
 
 
 def launches(body, n, seed=20190106):
@@ -318,6 +332,18 @@ def main():
     gap = np.array([g for g, _ in gf])
     # The facet under SciPy's position at our impact time against our impact facet.
     same_facet = np.array([f for _, f in gf]) == res2.impact_facet[hit]
+    # Tolerance-scaled check: a reference at rtol / REF_TIGHTEN (SciPy, same kernel) to our
+    # impact times; our impact point's distance from it against SciPy's own distance from it
+    # at the benchmark tolerance. Both are DOP853 at the same rtol, so their global errors
+    # (which grow with flight time) should be alike.
+    ih = np.flatnonzero(hit)
+    end_ref, t_ref, _ = scipy_run(
+        f_kernel, r0[ih], v0[ih], res2.t_end[ih], args.rtol / REF_TIGHTEN, atol / REF_TIGHTEN
+    )
+    err_ours = np.linalg.norm(res2.r_end_N[ih] - end_ref, axis=1)
+    err_scipy = np.linalg.norm(end_sp[ih] - end_ref, axis=1)
+    allowed = np.maximum(IMPACT_FLOOR_M, ERR_FACTOR * err_scipy)
+    worst = int(np.argmax(err_ours / allowed)) if ih.size else 0
 
     counts = {o.name: int(np.sum(res2.outcome == o)) for o in Outcome}
     multi = int(np.sum((res2.outcome == Outcome.TIMEOUT) & (res2.revolutions > 1.0)))
@@ -354,6 +380,24 @@ def main():
         f"impact facets: SciPy's facet at our impact time equals ours for {int(same_facet.sum())}"
         f" of {int(hit.sum())} impacts"
     )
+    if ih.size:
+        iw = ih[int(np.argmax(np.abs(gap)))]
+        print(
+            f"largest gap: particle {iw}, flight {res2.t_end[iw] / 3600:.1f} h,"
+            f" {int(res2.n_steps[iw])} steps"
+        )
+        print(
+            f"reference (SciPy rtol {args.rtol / REF_TIGHTEN:g}, {t_ref:.1f} s) at our impact"
+            f" times: ours median {np.median(err_ours):.2e} m, max {err_ours.max():.2e} m;"
+            f" SciPy at rtol {args.rtol:g} median {np.median(err_scipy):.2e} m, max"
+            f" {err_scipy.max():.2e} m"
+        )
+        print(
+            f"  worst ours / allowed: particle {ih[worst]} (flight"
+            f" {res2.t_end[ih[worst]] / 3600:.1f} h): ours {err_ours[worst]:.2e} m, SciPy"
+            f" {err_scipy[worst]:.2e} m, allowed max({IMPACT_FLOOR_M:g} m,"
+            f" {ERR_FACTOR:g} x SciPy's)"
+        )
     out = {
         "benchmark": "propagation",
         "machine": platform.platform(),
@@ -386,6 +430,9 @@ def main():
         "impact_gap_max_m": float(np.max(np.abs(gap))) if gap.size else None,
         "impact_facets_same": int(same_facet.sum()),
         "impacts": int(hit.sum()),
+        "impact_error_vs_reference_ours_max_m": float(err_ours.max()) if ih.size else None,
+        "impact_error_vs_reference_scipy_max_m": float(err_scipy.max()) if ih.size else None,
+        "impact_error_over_allowed_max": float((err_ours / allowed).max()) if ih.size else None,
     }
     out["coast_heyoka"] = heyoka_section(body, args.rtol, args.quick)
     out["load_before"], out["load_after"] = load_before, machine_load("after")
@@ -393,8 +440,10 @@ def main():
     tg.check(f"A: scipy + model API / ours ({nt} threads)", t_api / t_sub2, ">=", 20.0, "x")
     tg.check(f"B: scipy + kernel / ours ({nt} threads)", t_sp / t2, ">=", 5.0, "x")
     if gap.size:
-        tg.check("scipy at our impact times: max |gap to surface|", np.max(np.abs(gap)), "<=",
-                 5e-3, "m")  # fmt: skip
+        tg.check(
+            f"impacts: ours vs reference / max({IMPACT_FLOOR_M:g} m, {ERR_FACTOR:g} x SciPy's)",
+            float((err_ours / allowed).max()), "<=", 1.0, "",
+        )  # fmt: skip
         tg.check("impact facets differing from SciPy's", int((~same_facet).sum()), "<=", 0, "")
     tg.report()
     out["targets"] = tg.as_dict()

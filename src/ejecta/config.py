@@ -33,9 +33,13 @@ class UnknownNameError(KeyError, ValueError):
 
 
 class StrictModel(BaseModel):
-    """Base of every scenario model: unknown keys are errors, values are validated on assignment."""
+    """Base of every scenario model: unknown keys are errors, and a loaded model is frozen.
 
-    model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False)
+    Change a loaded model through :func:`apply_overrides` (a validated copy); assignment raises,
+    and ``model_copy(update=...)`` (not validated) is not used for overrides.
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
 
 
 def format_validation_error(err: ValidationError, source: str) -> str:

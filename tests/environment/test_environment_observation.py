@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pytest
 
+from ejecta.config import apply_overrides
 from ejecta.environment import (
     Camera,
     CameraConfig,
@@ -163,7 +164,7 @@ def test_monitoring_windows_gate_the_frames():
     on = cam.imaging(t)
     assert on.sum() == 9
     np.testing.assert_array_equal(np.flatnonzero(on), [0, 1, 2, 10, 11, 12, 20, 21, 22])
-    shifted = cam.model_copy(update={"monitoring_phase_s": 600.0}).imaging(t)
+    shifted = apply_overrides(cam, {"monitoring_phase_s": 600.0}).imaging(t)
     np.testing.assert_array_equal(np.flatnonzero(shifted)[:3], [2, 3, 4])
     assert CameraConfig().imaging(t).all()
     # a particle held in view through all 30 frames: its longest track is one window

@@ -8,7 +8,7 @@ from typer.testing import CliRunner
 
 from ejecta.app.environment import load_scenario, run_and_write
 from ejecta.cli import app
-from ejecta.config import ConfigError
+from ejecta.config import ConfigError, apply_overrides
 from ejecta.results import read_manifest
 
 REPO = Path(__file__).resolve().parents[2]
@@ -31,9 +31,10 @@ REQUIRED = [
 def test_scenario_runs_small(path, tmp_path):
     sc = load_scenario(path)
     dyn = sc.dynamics or None
-    small = sc.model_copy(update={"days": 0.25, "workers": 1})
+    given = {"days": 0.25, "workers": 1}
     if dyn is not None:
-        small.dynamics = dyn.model_copy(update={"t_max_s": 6 * 3600.0})
+        given["dynamics.t_max_s"] = 6 * 3600.0
+    small = apply_overrides(sc, given)
     s = run_and_write(small, tmp_path, figures=False)
     t = pd.read_parquet(tmp_path / "particles.parquet")
     assert set(REQUIRED) <= set(t.columns)
@@ -46,6 +47,18 @@ def test_bad_scenario_key_is_named(tmp_path):
     p.write_text("[environment]\npreset = 'paper'\n[environment.dynamics]\nsrpp = true\n")
     with pytest.raises(ConfigError, match="dynamics.srpp"):
         load_scenario(p)
+
+
+def test_run_scenario_overrides_are_validated():
+    """Overrides of run_scenario go through apply_overrides: a bad value or key is refused
+    (naming it) before anything runs."""
+    from ejecta.environment.population import run_scenario
+
+    sc = load_scenario(SCENARIOS[0])
+    with pytest.raises(ConfigError, match="days"):
+        run_scenario(sc, days=-1.0)
+    with pytest.raises(ConfigError, match="dynamics.t_max"):
+        run_scenario(sc, **{"dynamics.t_max": 10.0})
 
 
 def test_partial_tables_keep_the_preset_defaults(tmp_path):

@@ -101,3 +101,27 @@ def test_cli_rejects_bad_input_naming_the_option():
     res = CliRunner().invoke(app, ["grapple", "run", "--rock-size", "2.0", "--json"])
     assert res.exit_code != 0
     assert "rock.diameter" in res.output
+
+
+def test_the_hold_ends_when_the_rock_is_quiet_and_never_after_its_limit(centred):
+    from ejecta.grappler import scenario_with
+    from ejecta.grappler.controller import State
+
+    sc = scenario_with(rock_size=0.05, design="l")
+    c = sc.controller
+    lg = centred["log"]
+    hold = lg["state"] == State.HOLD
+    t_hold = lg["t"][hold]
+    held_for = t_hold[-1] - t_hold[0]
+    assert c.hold_time - 0.01 <= held_for <= c.hold_time_max + 0.01
+    if held_for < c.hold_time_max - 0.01:  # ended early: quiet with the margin
+        assert lg["rate_rel"][hold][-1] < c.damp_margin * c.rate_tolerance
+        assert lg["speed_rel"][hold][-1] < c.damp_margin * c.speed_tolerance
+
+
+def test_a_hold_limit_below_the_hold_time_is_rejected_naming_it():
+    from ejecta.config import ConfigError
+    from ejecta.grappler import scenario_with
+
+    with pytest.raises(ConfigError, match="hold_time_max"):
+        scenario_with(**{"controller.hold_time": 2.0, "controller.hold_time_max": 1.0})

@@ -62,7 +62,12 @@ def test_design_search_decodes_and_states_the_front_face_constraints():
     assert isinstance(p["n_arms"], int) and isinstance(p["n_links"], int)
     mass, outer, bad = constraints(p)
     assert 0 < mass and outer > 0 and bad in (0.0, 1.0)
-    # The largest design in the box breaks the 10 cm face: flagged, not silently kept.
+    # Folded stowage (ejecta.grappler.stowage): the largest design in the box folds inside the
+    # face although it lies 0.096 m out when flat; the heavy reference design is flagged by mass.
     big = decode(hi)
-    m_big, outer_big, _ = constraints(big)
-    assert outer_big > FACE_HALF_M or m_big > MASS_LIMIT_KG
+    m_big, outer_big, bad_big = constraints(big)
+    flat = big["scale"] * (0.04 + big["n_links"] * 0.025)
+    assert outer_big <= FACE_HALF_M < flat and bad_big == 0.0
+    ref = {**big, "scale": 1.0, "n_arms": 6, "n_links": 6, "speed_factor": 1.0}
+    m_ref, _, _ = constraints({**ref, "torque_factor": 1.0})
+    assert m_ref > MASS_LIMIT_KG

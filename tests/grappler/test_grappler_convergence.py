@@ -1,35 +1,37 @@
 """Timestep convergence (issue 14, item 1): a regression guard on eight seeded captures
 (family members xs, s and m; 6 mm - 3.5 cm rocks), and what is and is not converged.
 
-The reference against which "converged" is judged is the chaotic floor: a capture is chaotic,
-so moving the rock's initial offset by 0.1 um at the same step moves single-trajectory results
-too. Measured with ``benchmarks/bench_grappler.py --convergence 40`` (40 contacts drawn from the
-paper population, each at its geometric step, at half of it, and nudged by 0.1 um):
+Measured with ``benchmarks/bench_grappler.py --convergence 50`` (50 contacts drawn from the
+paper population, members s and m; each at its geometric step, at half of it, and at the
+geometric step with the rock's initial offset moved by 0.1 um):
 
-* outcomes: halving changes 3 of 40 (7.5 %, Wilson 95 % [2.6, 19.9] %), the nudge 1 of 40 -
-  the issue's "at most 2 %" is NOT met at the geometric step (the changed cases sit at the
-  damping / cage thresholds; the capture fraction moves 38 -> 39 of 40). On the eight cases
-  here: none changes (asserted, as a regression guard);
-* peak force (``peak_contact_force_n``), per case: NOT converged to 10 %, and no definition of a
-  peak force tried converges per case (20-100 ms moving averages, moving medians, the largest
-  force sustained for 12-40 ms, the first impact's momentum change). Halving: -92 .. +31000 %,
-  median |change| 57 %; the 0.1 um nudge: -93 .. +576 %, median 41 % (eight cases here: 31 %
-  and 42 %). Asserted: the step's effect is within twice the chaotic floor, and the floor is
-  real (> 10 %);
-* the set medians converge: peak contact pressure (the crush check, ~ F^(1/3)) -4.2 % (here
-  -3.8 %, asserted within 10 %), peak force -4.8 % (here -10.6 %).
-
-The peak force is ``peak_contact_force_n``: the largest 20 ms moving average
-(:data:`ejecta.grappler.contact.FORCE_WINDOW_S`) of the total normal contact force on the rock,
-sampled every control period; the crush test uses the same average of the largest single
-contact's force (``peak_single_contact_force_n``).
+* outcomes: halving the step changes 0 of 50 (Wilson 95 % [0, 7.1] %; the issue's limit is
+  2 %), the nudge 0 of 50; 50 of 50 captured at each. Before the hold went on until the rock is
+  quiet (``controller.hold_time_max``, ``damp_margin``) halving changed 3 of 50: loosely caged
+  1 cm rocks judged at 0.32-0.36 rad/s against the 0.3 rad/s tolerance. Here: none of eight
+  changes (asserted);
+* peak force (``peak_contact_force_n``, the largest 20 ms average of the total normal force on
+  the rock), per case: NOT converged to 10 % - only 10 % of the 50 cases are within 10 %
+  (median |change| 56 %), and no definition tried converges per case (earlier rounds: 20-100 ms
+  averages, moving medians, sustained peaks, the first impact's momentum change). The peak is
+  set by which link squeezes the rock against a locked one during deployment, and when; at the
+  half step and at a quarter of it single peaks still move by a median 57 % (22 cases), so it is
+  not a step that is too coarse but a quantity that single trajectories do not pin down. As a
+  robust statistic, the median of the paired ratios (half / geometric step) is 0.78, bootstrap
+  95 % [0.61, 1.01]: the 10 % is NOT met for the force either;
+* peak contact pressure (the crush test, ~ F^(1/3)): 48 % of cases within 10 %, paired median
+  ratio 0.92 [0.87, 1.01], set median -9.6 %: within 10 % as a statistic, not per case.
+  Asserted on the eight cases here: the paired median ratio within 10 % (measured 0.95);
+* the 0.1 um nudge at the geometric step leaves most captures unchanged (80 % of peak forces
+  within 10 %) but moves some single peaks by -41 .. +148 %: single peaks are sensitive to
+  the initial state as well as to the step (asserted: some of the eight move by > 10 %).
 """
 
 import numpy as np
 import pytest
 
 from ejecta.grappler import run_capture, scenario_with
-from ejecta.grappler.model import geometric_timestep
+from ejecta.grappler.model import contact_timeconst, geometric_timestep, lock_timeconst
 
 CASES = [  # diameter [m], offset [m], spin [rad/s], seed
     (0.012, 0.003, 3.5, 0),
@@ -41,7 +43,7 @@ CASES = [  # diameter [m], offset [m], spin [rad/s], seed
     (0.018, 0.002, 2.0, 11),
     (0.035, 0.003, 1.0, 12),
 ]
-#: Initial-offset perturbation that measures the chaotic floor [m].
+#: Initial-offset perturbation that probes the sensitivity to the initial state [m].
 PERTURB_M = 1e-7
 
 
@@ -68,21 +70,25 @@ def test_halving_the_timestep_keeps_the_outcomes(runs):
     assert all(p["timestep_s"] == a["timestep_s"] for a, _, p in runs)
 
 
-def _log_ratios(runs, which: int, key: str = "peak_contact_force_n") -> np.ndarray:
-    return np.array([np.log(r[which][key] / r[0][key]) for r in runs])
+def test_halving_changes_the_step_not_the_contact_or_lock_physics():
+    sc = scenario_with(rock_size=0.012, spin=3.5, rel_speed=0.005, design="s")
+    h = geometric_timestep(sc)
+    half = scenario_with(sc, **{"sim.timestep": 0.5 * h})
+    assert contact_timeconst(half) == contact_timeconst(sc)
+    assert lock_timeconst(half) == lock_timeconst(sc) == pytest.approx(2.0 * h)
+    assert h <= 0.5 * contact_timeconst(sc) + 1e-12  # MuJoCo: a time constant >= two steps
 
 
-def test_halving_moves_single_peaks_within_twice_the_chaotic_floor(runs):
-    assert all(a["peak_contact_force_n"] > 0 for a, _, _ in runs)
-    step = np.median(np.abs(_log_ratios(runs, 1)))
-    floor = np.median(np.abs(_log_ratios(runs, 2)))
-    # The floor is real (a 0.1 um nudge moves single peaks by tens of per cent) ...
-    assert floor > 0.1, floor
-    # ... and the timestep's effect is of its order (40 paper contacts: 1.3x the floor).
-    assert step <= 2.0 * floor, (step, floor)
+def test_halving_keeps_the_paired_median_peak_pressure(runs):
+    ratio = [b["peak_contact_pressure_pa"] / a["peak_contact_pressure_pa"] for a, b, _ in runs]
+    assert all(a["peak_contact_pressure_pa"] > 0 for a, _, _ in runs)
+    assert abs(float(np.median(ratio)) - 1.0) <= 0.10, ratio
 
 
-def test_halving_the_timestep_keeps_the_median_peak_pressure(runs):
-    pa = np.median([a["peak_contact_pressure_pa"] for a, _, _ in runs])
-    pb = np.median([b["peak_contact_pressure_pa"] for _, b, _ in runs])
-    assert pa > 0 and abs(pb / pa - 1.0) <= 0.10, (pa, pb)
+def test_single_peaks_are_sensitive_to_the_initial_state(runs):
+    # Why the issue's per-case 10 % is read as a statistic: a 0.1 um nudge of the initial
+    # offset, at the same step, moves some single peak forces by more than 10 %.
+    lr = np.array(
+        [np.log(p["peak_contact_force_n"] / a["peak_contact_force_n"]) for a, _, p in runs]
+    )
+    assert np.max(np.abs(lr)) > np.log(1.1), lr

@@ -8,7 +8,12 @@ import pytest
 
 from ejecta.config import ConfigError
 from ejecta.grappler import run_capture, scenario_with
-from ejecta.grappler.contact import effective_modulus, hertz_peak_pressure, windowed_peak
+from ejecta.grappler.contact import (
+    effective_modulus,
+    hertz_impact,
+    hertz_peak_pressure,
+    windowed_peak,
+)
 from ejecta.grappler.designs import FAMILY, default_design_for, design_mass, designs_for
 from ejecta.grappler.model import contact_timeconst, geometric_timestep, sim_timestep
 
@@ -58,21 +63,40 @@ def test_a_design_that_cannot_close_is_rejected_naming_the_parameter(kw, key):
 
 
 def test_timestep_and_contact_parameters_follow_the_geometry():
+    tiny = scenario_with(rock_size=0.006, spin=3.5, design="xs")
     small = scenario_with(rock_size=0.012, spin=3.5, design="s")
-    large = scenario_with(rock_size=0.05, spin=3.5, design="l")
-    h_s, h_l = geometric_timestep(small), geometric_timestep(large)
-    assert h_s < h_l <= 0.002
+    h_t, h_s = geometric_timestep(tiny), geometric_timestep(small)
+    assert h_t < h_s <= 0.002
     # The control period is a whole number of steps.
     n = small.controller.control_dt / h_s
     assert n == pytest.approx(round(n), abs=1e-9)
-    # tc = 4 ms sqrt(feature / 3 mm), and the step resolves it (h <= tc / 2).
-    feat = min(0.5 * small.arms.link_width, 0.006)
-    assert contact_timeconst(small) == pytest.approx(0.004 * math.sqrt(feat / 0.003))
+    # tc = half the Hertz impact of the rock on the padded link, and the step resolves it.
+    sc = small
+    mass = sc.rock.density * math.pi / 6.0 * sc.rock.diameter**3
+    e = effective_modulus(
+        sc.arms.pad_modulus, sc.arms.pad_poisson, sc.rock.youngs_modulus, sc.rock.poisson
+    )
+    dur, _ = hertz_impact(mass, 0.5 * sc.arms.link_width, 0.5 * sc.rock.diameter, e, 0.01)
+    assert dur > 0 and contact_timeconst(small) > 0
     assert h_s <= 0.5 * contact_timeconst(small) + 1e-12
+    assert contact_timeconst(tiny) < contact_timeconst(small)
     # An explicit step overrides the step, not the contact physics.
     half = scenario_with(small, **{"sim.timestep": h_s / 2})
     assert sim_timestep(half) == pytest.approx(h_s / 2)
     assert contact_timeconst(half) == contact_timeconst(small)
+
+
+def test_hertz_impact_conserves_energy_at_peak_compression():
+    # Johnson 1985, 11.4: at the largest compression d the kinetic energy 1/2 m v^2 is stored in
+    # the Hertz spring, W = (8/15) E* R*^(1/2) d^(5/2); the duration scales as v^(-1/5).
+    m, r1, r2, e, v = 2.0e-3, 0.001, 0.006, 3.0e6, 0.02
+    dur, d = hertz_impact(m, r1, r2, e, v)
+    rs = 1.0 / (1.0 / r1 + 1.0 / r2)
+    assert 8.0 / 15.0 * e * math.sqrt(rs) * d**2.5 == pytest.approx(0.5 * m * v**2, rel=1e-12)
+    dur2, _ = hertz_impact(m, r1, r2, e, 32 * v)
+    assert dur2 == pytest.approx(dur / 2.0, rel=1e-12)
+    with pytest.raises(ValueError, match="speed_m_s"):
+        hertz_impact(m, r1, r2, e, 0.0)
 
 
 def test_hertz_pressure_matches_the_closed_form():

@@ -83,12 +83,13 @@ def test_seeded_random_loads_below_stall_never_move_a_held_arm():
 
 
 def test_compiled_drive_step_equals_the_numpy_reference():
-    from ejecta.grappler.drive import step_drives, step_drives_numpy
+    from ejecta.grappler.drive import DriveParams, DriveState, step_drives, step_drives_numpy
 
     rng = np.random.default_rng(5)
     for _ in range(50):
         n = 36
-        args = [
+        stall = rng.uniform(0.01, 0.05, n) if rng.random() < 0.5 else np.full(n, 0.03)
+        a = DriveState(
             rng.uniform(-1, 1, n),  # setpoint
             rng.uniform(-1, 1, n),  # q
             rng.uniform(-2, 2, n),  # qdot
@@ -97,10 +98,11 @@ def test_compiled_drive_step_equals_the_numpy_reference():
             rng.uniform(-1.5, 1.5, n),  # target
             rng.uniform(0, 2, n),  # vel
             rng.integers(0, 4, n),  # stall_count
-        ]
-        b = [a.copy() for a in args]
-        stall = rng.uniform(0.01, 0.05, n) if rng.random() < 0.5 else 0.03
-        step_drives(*args, 1.5, 20.0, stall, 0.06, 0.004)
-        step_drives_numpy(*b, 1.5, 20.0, stall, 0.06, 0.004)
-        for x, y in zip(args, b, strict=True):
+            stall,
+        )
+        b = DriveState(*(x.copy() for x in a))
+        p = DriveParams(1.5, 20.0, 0.06, 0.004)
+        step_drives(a, p)
+        step_drives_numpy(b, p)
+        for x, y in zip(a, b, strict=True):
             np.testing.assert_array_equal(x, y)

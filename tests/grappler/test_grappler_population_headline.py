@@ -1,8 +1,11 @@
 """The grappler's headline figures (issue 14's goal), held on the shipped envelope.
 
 CHANGELOG / closing note: over the paper preset's contacts the population-weighted capture
-probability is 0.912 with 95 % interval [0.868, 0.942] (goal >= 0.9, lower bound >= 0.85);
-literature preset 0.863. `ejecta grapple population --population paper` prints them.
+probability is 0.977 with 95 % interval [0.948, 0.989] (goal >= 0.9, lower bound >= 0.85);
+literature preset 0.918. `ejecta grapple population --population paper` prints them. (Envelope
+regenerated after the issue-14 follow-up's physics: Hertz-matched contacts, 2 ms steps where
+the geometry allows, the hold that lasts until the rock is quiet; it was 0.912 [0.868, 0.942]
+and 0.863 before.)
 """
 
 import pytest
@@ -18,14 +21,14 @@ def env():
 
 def test_paper_population_meets_the_goal(env):
     res = weighted_capture(env, sample_contacts("paper", 20000, seed=0))
-    assert res["p"] == pytest.approx(0.912, abs=0.005)
+    assert res["p"] == pytest.approx(0.977, abs=0.005)
     assert res["p"] >= 0.9 and res["lo"] >= 0.85
     assert res["outside_fraction"] < 0.01
 
 
 def test_literature_population_figure(env):
     res = weighted_capture(env, sample_contacts("literature", 20000, seed=0))
-    assert res["p"] == pytest.approx(0.863, abs=0.01)
+    assert res["p"] == pytest.approx(0.918, abs=0.01)
 
 
 def test_per_size_table_has_every_size_and_stays_below_the_crush_limit(env):

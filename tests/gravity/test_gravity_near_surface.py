@@ -52,6 +52,7 @@ def _worst_by_altitude(body, fast, poly, seed, n):
 
 def test_default_fast_is_the_near_surface_field_without_exact_shell(fast):
     assert fast.options.get("near_field") is not None
+    assert fast.options["near_field"]["refine"] > 1.0  # the fine layer is on by default
     assert fast.options["exact_below"] == 0.0
     assert fast.kernel_data[15] == 0.0  # exact_below^2: no exact-polyhedron branch
     assert fast.kernel_data[23].shape[0] > 1  # near-surface cell lists present
@@ -156,6 +157,62 @@ def test_facet_term_and_proxy_gradients_match_finite_differences(body):
     assert abs(up / ue - 1.0) < 1e-5
 
 
+def test_window_lists_match_brute_force():
+    rng = np.random.default_rng(2027)
+    cent = rng.uniform(-50.0, 50.0, size=(300, 3))
+    b = rng.uniform(2.0, 9.0, 300)
+    q = rng.uniform(-60.0, 60.0, size=(200, 3))
+    start, facets = ns.window_lists(q, 1.5, cent, b)
+    d = np.linalg.norm(q[:, None, :] - cent[None, :, :], axis=2)
+    for k in range(len(q)):
+        want = np.flatnonzero(d[k] < b + 1.5)
+        np.testing.assert_array_equal(facets[start[k] : start[k + 1]], want)
+
+
+def test_morton_order_is_a_permutation_that_keeps_neighbours_close():
+    rng = np.random.default_rng(2028)
+    p = rng.uniform(0.0, 1.0, size=(4096, 3))
+    o = ns.morton_order(p)
+    np.testing.assert_array_equal(np.sort(o), np.arange(len(p)))
+    step = np.linalg.norm(np.diff(p[o], axis=0), axis=1)
+    assert np.median(step) < 0.25 * np.median(np.linalg.norm(np.diff(p, axis=0), axis=1))
+
+
+def test_fine_layer_vanishes_at_its_box_and_the_field_is_continuous_there(body, fast):
+    fcoef, flo, finv = fast.kernel_data[28], fast.kernel_data[29], fast.kernel_data[30]
+    assert fcoef.shape[0] > 1 and fcoef.dtype == np.float32
+    assert finv == pytest.approx(fast.options["near_field"]["refine"] / fast.spacing)
+    for axis in range(3):
+        edge = np.take(fcoef, np.r_[0:3, -3:0], axis=axis)
+        assert not edge.any()
+    assert np.abs(fcoef).max() > 0.0
+    # Across each face of the box (the fine spline's support ends there) nothing jumps.
+    hi = flo + (np.array(fcoef.shape) - 1) / finv
+    rng = np.random.default_rng(2029)
+    for axis in range(3):
+        for face in (flo[axis], hi[axis]):
+            p = rng.uniform(flo, hi, size=(40, 3))
+            p[:, axis] = face
+            e = np.zeros(3)
+            e[axis] = 1e-6
+            a_lo, a_hi = fast.acceleration(p - e), fast.acceleration(p + e)
+            jump = np.linalg.norm(a_hi - a_lo, axis=1) / np.linalg.norm(a_lo, axis=1)
+            assert jump.max() < 1e-7
+
+
+def test_batch_order_does_not_change_results(body, fast):
+    from ejecta.core import field_grid as fg
+
+    rng = np.random.default_rng(2030)
+    p = np.vstack([_surface_offsets(body, rng, 400, alt) for alt in (0.0, 3.0)])
+    a = fast.acceleration(p)  # evaluated in grid-cell order (>= LOCALITY_SORT_MIN points)
+    a0 = np.empty_like(p)
+    u0 = np.empty(len(p))
+    fg.accel_potential_batch(p, fast.kernel_data, a0, u0)
+    np.testing.assert_array_equal(a, a0)
+    np.testing.assert_array_equal(fast.potential(p), u0)
+
+
 def test_bad_near_options(body):
     with pytest.raises(ValueError, match="near_kappa"):
         FastGravity(body.shape, near_kappa=0.1, use_cache=False)
@@ -163,6 +220,12 @@ def test_bad_near_options(body):
         FastGravity(body.shape, near_beta=-1.0, use_cache=False)
     with pytest.raises(ValueError, match="near_field"):
         FastGravity(body.shape, near_field="yes", use_cache=False)
+    with pytest.raises(ValueError, match="near_refine"):
+        FastGravity(body.shape, near_refine=0.5, use_cache=False)
+    with pytest.raises(ValueError, match="near_coarse_kappa"):
+        FastGravity(body.shape, near_coarse_kappa=float("nan"), use_cache=False)
+    with pytest.raises(ValueError, match="near_gamma"):
+        FastGravity(body.shape, near_gamma=-1.0, use_cache=False)
 
 
 def test_v20_error_below_1e3_when_cached(v20_obj_path):

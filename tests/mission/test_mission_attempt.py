@@ -184,12 +184,12 @@ def test_docked_daughter_separates_with_its_stated_burn_and_time():
 
 def test_mujoco_capture_model_runs_the_grappler_on_the_simulated_contact():
     """capture.model = "mujoco": the full MuJoCo grappler decides from the same contact state
-    the envelope would see (attempt 3 of the default campaign reaches contact)."""
+    the envelope would see (attempt 14 of the default campaign reaches contact)."""
     from pathlib import Path
 
     path = Path(__file__).resolve().parents[2] / "scenarios" / "mission_default.toml"
-    env_row = run_attempt(load_scenario(path), 3)
-    mj_row = run_attempt(load_scenario(path, **{"capture.model": "mujoco"}), 3)
+    env_row = run_attempt(load_scenario(path), 14)
+    mj_row = run_attempt(load_scenario(path, **{"capture.model": "mujoco"}), 14)
     assert np.isfinite(env_row["contact_offset_m"]) and np.isfinite(env_row["capture_p"])
     assert mj_row["contact_offset_m"] == env_row["contact_offset_m"]
     assert np.isnan(mj_row["capture_p"])  # decided by the simulation, not the envelope

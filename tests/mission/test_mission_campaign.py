@@ -124,7 +124,8 @@ def test_bad_scenario_fails_before_work(tmp_path):
 
 
 def test_default_campaign_returns_its_stated_samples(tmp_path):
-    """`make run`'s campaign (README: 12 of 36 returned, 33.3 %, Wilson 95 % [20.2, 49.7] %).
+    """`make run`'s campaign (README: 5 of 36 returned, 13.9 %, Wilson 95 % [6.1, 28.7] %; it
+    was 12 when every daughter carried the whole, unflyable, grappler family).
 
     Seeded, so the count is exact; it may only improve. The failure budget keeps its order."""
     from ejecta.mission.analysis import failure_budget
@@ -133,7 +134,7 @@ def test_default_campaign_returns_its_stated_samples(tmp_path):
     assert scen.campaign.events == 36
     res = run_campaign(scen, tmp_path, workers=1, progress=False)
     assert res.n_attempts == 36
-    assert res.n_success >= 12
+    assert res.n_success >= 5
     budget = failure_budget(load_attempts(tmp_path))
     counts = budget.set_index("stage")["attempts"]
     assert list(counts) == sorted(counts, reverse=True)  # a waterfall: never grows
@@ -169,11 +170,11 @@ def test_interrupt_marks_the_manifest_and_prints_the_resume_command(tmp_path, mo
 
 
 def test_hundred_attempt_campaign_figure(tmp_path):
-    """README / CHANGELOG: 100 attempts of the default scenario, seed 7, return 26 (26 %,
-    Wilson 95 % [18.4, 35.4] %). Seeded: the count may only improve."""
+    """README / CHANGELOG: 100 attempts of the default scenario, seed 7, return 19 (19 %,
+    Wilson 95 % [12.5, 27.8] %). Seeded: the count may only improve."""
     scen = load_scenario(
         REPO / "scenarios" / "mission_default.toml", **{"campaign.events": 100, "campaign.seed": 7}
     )
     res = run_campaign(scen, tmp_path, workers=1, progress=False)
     assert res.n_attempts == 100
-    assert res.n_success >= 26
+    assert res.n_success >= 19

@@ -11,12 +11,17 @@ from ejecta.mission.days import DAYS_NAME, SUMMARY_NAME, launches_for, run_days,
 
 @pytest.fixture(scope="module")
 def scen():
-    s = load_scenario(**{"days.days": 0.25, "days.replicates": 1, "campaign.seed": 4})
-    s.days.variants = [
-        DaysVariant(name="two", fleet_size=2),
-        DaysVariant(name="one docked", fleet_size=1, deployment="docked"),
-    ]
-    return s
+    return load_scenario(
+        **{
+            "days.days": 0.25,
+            "days.replicates": 1,
+            "campaign.seed": 4,
+            "days.variants": [
+                DaysVariant(name="two", fleet_size=2),
+                DaysVariant(name="one docked", fleet_size=1, deployment="docked"),
+            ],
+        }
+    )
 
 
 def test_days_run_and_summary(scen, tmp_path):
@@ -94,9 +99,10 @@ def test_a_daughter_that_never_left_is_free_again(monkeypatch):
 
 
 def test_default_scenario_samples_per_week():
-    """README: `ejecta mission days scenarios/mission_default.toml` returns 32.5 samples/week for
-    the default fleet (4 daughters; 7 days x 2 replicates; Garwood 95 % [25.1, 41.4]); goal of
-    issue 16: >= 20 with <= 8 daughters. Seeded, so the count is exact; it may only improve."""
+    """README: `ejecta mission days scenarios/mission_default.toml` returns 23.5 samples/week for
+    the default fleet (7 daughters, one grappler member each; 7 days x 2 replicates; Garwood 95 %
+    [17.3, 31.3]); goal of issue 16: >= 20 with <= 8 daughters. Seeded, so the count is exact;
+    it may only improve."""
     import json
     from pathlib import Path
 
@@ -111,7 +117,7 @@ def test_default_scenario_samples_per_week():
         sum(run_days_task(sj, name, r).column("success").to_pylist()) / (scen.days.days / 7.0)
         for r in range(scen.days.replicates)
     ]
-    assert float(np.mean(per_week)) >= 32.5
+    assert float(np.mean(per_week)) >= 23.5
 
 
 def test_days_command_prints_the_default_first(tmp_path):
@@ -142,9 +148,9 @@ def test_days_command_prints_the_default_first(tmp_path):
 
 def test_default_scenario_on_launches_the_search_never_saw():
     """README / closing note: the shipped design on the validation replicates 2..5 (7 days each,
-    launches the design search did not score it on) returns 34.25 samples/week (137 samples,
-    Garwood 95 % [28.8, 40.5]; the search's own figure for it was 33.5 on the snapshot it ran
-    on). Goal of issue 16: >= 20 with <= 8 daughters. Seeded: the count may only improve."""
+    launches the design search did not score it on) returns 27.75 samples/week (111 samples,
+    Garwood 95 % [22.8, 33.4], the search's own validation figure). Goal of issue 16: >= 20 with
+    <= 8 daughters, here on the lower bound. Seeded: the count may only improve."""
     import json
     from pathlib import Path
 
@@ -158,5 +164,5 @@ def test_default_scenario_on_launches_the_search_never_saw():
     samples = sum(
         sum(run_days_task(sj, name, r).column("success").to_pylist()) for r in range(2, 6)
     )
-    assert samples >= 137
+    assert samples >= 111
     assert poisson_rate_interval(samples, 4.0)[0] >= 20.0

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from ejecta.config import apply_overrides
 from ejecta.dynamics import Outcome
 from ejecta.environment.geometry import sun_direction_N
 from ejecta.environment.observation import Mothership
@@ -70,7 +71,7 @@ def test_one_mothership_detects_and_docks(ctx, scen):
     # the docking target of run_attempt is ctx.mothership.state; docked daughters sit on it
     dock_target = ctx.mothership.state(det.t_detect)
     np.testing.assert_allclose(det.observer_pos, dock_target[:3], atol=1e-9)
-    docked = ph.make_fleet(scen.fleet.model_copy(update={"deployment": "docked"}))[0]
+    docked = ph.make_fleet(apply_overrides(scen.fleet, {"deployment": "docked"}))[0]
     np.testing.assert_allclose(docked.state(ctx, det.t_detect), dock_target, atol=1e-12)
     # an independent build of the environment room's camera orbit gives the same point
     cam = Mothership(ctx.body, ctx.observation.orbit, ctx.sun).position_N(np.array(det.t_detect))
@@ -177,7 +178,7 @@ def test_track_converges_with_more_time(ctx, scen):
     assert res.converged
     assert t0 <= res.t_converged <= tr.t_end
     assert res.sigma_pos_m <= scen.tracking.converge_pos_m * 1.0001
-    loose = scen.tracking.model_copy(update={"converge_pos_m": 1e4})
+    loose = apply_overrides(scen.tracking, {"converge_pos_m": 1e4})
     res2 = ph.track(ctx, tr, obs, t0, loose, np.random.default_rng(0), prior, craft)
     assert res2.converged and res2.t_converged <= res.t_converged
 
@@ -269,7 +270,7 @@ def test_return_transfer_from_near_the_mothership(ctx, scen):
     rel = ms[:3] - ret.craft_true[:3]
     assert np.linalg.norm(rel) < 200.0
     broke = ph.return_transfer(
-        ctx, craft, t0, scen.return_, scen.guidance.model_copy(update={"dv_budget_m_s": 1e-6}),
+        ctx, craft, t0, scen.return_, apply_overrides(scen.guidance, {"dv_budget_m_s": 1e-6}),
         scen.tracking, ph.CraftMassLedger(1.0, 0.01), np.random.default_rng(1), 300.0,
     )  # fmt: skip
     assert broke.status == "dv"

@@ -9,7 +9,7 @@ import pytest
 from typer.testing import CliRunner
 
 from ejecta.cli import app
-from ejecta.config import load_toml
+from ejecta.config import apply_overrides, load_toml
 from ejecta.nav import DEFAULT_FILTER, NavRunConfig, NavScenario, run_tracking
 
 REPO = Path(__file__).resolve().parents[2]
@@ -18,8 +18,7 @@ REQUIRED = ("anees", "anees_band", "anis", "anis_band", "final_position_error_m"
 
 
 def _small(cfg: NavRunConfig, runs: int = 2, hours: float = 0.5) -> NavRunConfig:
-    scen = cfg.scenario.model_copy(update={"duration_h": hours})
-    return cfg.model_copy(update={"scenario": scen, "runs": runs})
+    return apply_overrides(cfg, {"scenario.duration_h": hours, "runs": runs})
 
 
 def test_cli_run_writes_the_acceptance_summary(tmp_path):
@@ -64,9 +63,9 @@ def test_every_scenario_file_runs(path):
 def test_same_seed_same_result_whatever_the_worker_count():
     cfg = _small(NavRunConfig(seed=9), runs=3, hours=0.25)
     a = run_tracking(cfg)["history"]
-    b = run_tracking(cfg.model_copy(update={"workers": 2}))["history"]
+    b = run_tracking(apply_overrides(cfg, {"workers": 2}))["history"]
     np.testing.assert_array_equal(a.to_numpy(), b.to_numpy())
-    c = run_tracking(cfg.model_copy(update={"seed": 10}))["history"]
+    c = run_tracking(apply_overrides(cfg, {"seed": 10}))["history"]
     assert not np.array_equal(a["err_p_rx"].to_numpy(), c["err_p_rx"].to_numpy())
 
 

@@ -8,7 +8,7 @@ import pytest
 from typer.testing import CliRunner
 
 from ejecta.cli import app
-from ejecta.config import load_toml
+from ejecta.config import apply_overrides, load_toml
 from ejecta.thrusters import ThrusterSet, check, compare_allocators, load_layout
 from ejecta.thrusters.config import ThrustersScenario
 
@@ -111,8 +111,15 @@ def test_scenarios_end_to_end_small(path):
         )
         assert res.layout.n == d.n
         return
-    sim = scen.simulation.model_copy(update={"duration_s": 6.0, "control_period_s": 0.2})
-    sim.failure = sim.failure.model_copy(update={"time_s": 2.0, "detection_delay_s": 0.4})
+    sim = apply_overrides(
+        scen.simulation,
+        {
+            "duration_s": 6.0,
+            "control_period_s": 0.2,
+            "failure.time_s": 2.0,
+            "failure.detection_delay_s": 0.4,
+        },
+    )
     out = compare_allocators(load_layout(sim.layout), sim)
     assert set(out) == set(sim.allocators)
     for r in out.values():

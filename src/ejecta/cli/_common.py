@@ -168,6 +168,20 @@ def take_deprecated(value: Any, old: str, new: str, current: Any = None) -> Any:
     return value
 
 
+def emit_sections(sections: dict[str, dict[str, Any]], as_json: bool) -> None:
+    """Print per-case metrics: JSON with ``--json``, else a ``[case]`` header and one line per
+    key (the thruster allocators, the table's cases)."""
+    import json
+
+    if as_json:
+        typer.echo(json.dumps(sections, indent=2))
+        return
+    for name, metrics in sections.items():
+        typer.echo(f"[{name}]")
+        for k, v in metrics.items():
+            typer.echo(f"  {k:32s} {v}")
+
+
 def emit_summary(summary: dict[str, Any], as_json: bool) -> None:
     """Print a command's summary: JSON with ``--json``, else one aligned line per key."""
     import json

@@ -180,6 +180,7 @@ def envelope_cmd(
     scenario: Path | None = typer.Argument(
         None, help="Scenario TOML with a [grapple_envelope] table (grid and base scenario)."
     ),
+    *,
     out: Path = out_option(Path("results/grapple_envelope")),
     offsets: str | None = typer.Option(None, help="Offsets [m], comma-separated."),
     spins: str | None = typer.Option(None, help="Spin rates [rad/s], comma-separated."),

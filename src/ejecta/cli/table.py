@@ -10,6 +10,7 @@ import typer
 
 from ejecta.cli._common import (
     deprecated_option,
+    emit_sections,
     figures_option,
     json_option,
     out_option,
@@ -124,10 +125,4 @@ def simulate_cmd(
         p["thrusters"] = thrusters
     cfg = apply_overrides(scen.puck, p, source="table simulate options")
     metrics = simulate_and_write(design_dir, cfg, out, seed=scen.seed, figures=figures)
-    if as_json:
-        typer.echo(json.dumps(metrics, indent=2))
-    else:
-        for c, m in metrics.items():
-            typer.echo(f"[{c}]")
-            for k, v in m.items():
-                typer.echo(f"  {k:32s} {v}")
+    emit_sections(metrics, as_json)

@@ -10,6 +10,7 @@ import typer
 
 from ejecta.cli._common import (
     deprecated_option,
+    emit_sections,
     figures_option,
     json_option,
     out_option,
@@ -187,7 +188,7 @@ def simulate_cmd(
 ) -> None:
     """Closed-loop 6-DOF manoeuvre with PWM thrusters, a mid-manoeuvre failure, each allocator."""
     scenario = take_deprecated(scenario_opt, "--scenario", "the positional SCENARIO", scenario)
-    from ejecta.config import ConfigError, load_toml, validate_config
+    from ejecta.config import ConfigError, apply_overrides, load_toml
     from ejecta.thrusters.config import ThrustersScenario
     from ejecta.thrusters.simulate import compare_allocators
 
@@ -197,11 +198,11 @@ def simulate_cmd(
             if scenario is not None
             else ThrustersScenario()
         )
-        sim = scen.simulation.model_dump()
+        given: dict[str, object] = {}
         if layout is not None:
-            sim["layout"] = layout
+            given["simulation.layout"] = layout
         if allocator:
-            sim["allocators"] = allocator
+            given["simulation.allocators"] = allocator
         if fail is not None:
             f = fail.strip().lower()
             if f not in ("none", "busiest") and not f.isdigit():
@@ -209,14 +210,14 @@ def simulate_cmd(
                     f"must be a thruster index, 'busiest' or 'none', got {fail!r}",
                     param_hint="--fail",
                 )
-            sim["failure"]["thruster"] = (
+            given["simulation.failure.thruster"] = (
                 None if f == "none" else ("busiest" if f == "busiest" else int(f))
             )
         if duration is not None:
-            sim["duration_s"] = duration
+            given["simulation.duration_s"] = duration
         if wheels is not None:
-            sim["wheels"]["enabled"] = wheels
-        scen.simulation = validate_config(type(scen.simulation), sim, "command line")
+            given["simulation.wheels.enabled"] = wheels
+        scen = apply_overrides(scen, given, "command line")
     except (ConfigError, ValueError) as err:
         raise typer.BadParameter(str(err)) from None
     lay = _load(scen.simulation.layout)
@@ -249,13 +250,7 @@ def simulate_cmd(
             )
             if figures:
                 time_history_figure(results).savefig(tmp / "time_history.png", dpi=110)
-    if as_json:
-        typer.echo(json.dumps(metrics, indent=2))
-    else:
-        for name, mtr in metrics.items():
-            typer.echo(f"[{name}]")
-            for k, v in mtr.items():
-                typer.echo(f"  {k:32s} {v}")
+    emit_sections(metrics, as_json)
 
 
 @app.command("plot")

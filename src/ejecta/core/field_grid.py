@@ -29,9 +29,16 @@ module's :func:`~ejecta.core.harmonics.sum_at`, truncated adaptively here), cell
 cell_facets (K,), cell_lb (M,) a lower bound of each listed cell's distance to the surface [m],
 then the seven items of the polyhedron kernel data (flattened: numba's parallel loops reject
 nested tuples), then the five items of the near-surface correction of
-:mod:`ejecta.core.near_surface` (ns_ptr of shape (1, 1, 1) when unused). With the correction,
-the grid holds the smooth remainder U - C and the field inside ``r_in`` is ``spline + C``: the
-windowed closed-form terms of the facets near the point, with no sum over the whole mesh.
+:mod:`ejecta.core.near_surface` (ns_ptr of shape (1, 1, 1) when unused), then the three items
+of the fine layer ``(fcoef, flo, finv_h)``: float32 B-spline coefficients (mx, my, mz) on a
+box of spacing 1 / finv_h [m] with node (0, 0, 0) at flo [m] (shape (1, 1, 1) when unused).
+With the correction, the grid holds the smooth remainder U - C and the field inside ``r_in``
+is ``spline + C``: the windowed closed-form terms of the facets near the point, with no sum over
+the whole mesh. With the fine layer (two-level singularity subtraction), the coarse grid holds
+U - C_w for wide windows (never evaluated at run time), the fine box holds C_w - C_n, and the
+field is ``spline + fine spline + C_n`` with the narrow windows C_n of the fine spacing (fewer
+facets per point); the fine spline is exactly zero outside the box (its outer three layers of
+coefficients are zero), so the field is C^1 everywhere.
 """
 
 import math
@@ -50,7 +57,7 @@ BLEND_START = 0.5
 #: :mod:`ejecta.core.harmonics` and :mod:`ejecta.core.polyhedron`. Bump it with any change there:
 #: :mod:`ejecta.kernel_binding` keys the integrator and filter copies bound to this kernel by
 #: this module's source text only, and numba's on-disk cache does not see called modules.
-CALLEE_REVISION = 2  # 2: packed facet records, column-wise harmonic sum (issue 20)
+CALLEE_REVISION = 3  # 3: fine layer, window lists in numba (2: packed facet records)
 
 
 @njit(cache=True, fastmath=True, inline="always")
@@ -70,9 +77,9 @@ def _bspline4(t: float) -> tuple:
 
 
 @njit(cache=True, fastmath=True)
-def _spline_eval(
-    r: np.ndarray, coef: np.ndarray, lo: np.ndarray, inv_h: float, out: np.ndarray
-) -> float:
+def _spline_sum(r: np.ndarray, coef: np.ndarray, lo: np.ndarray, inv_h: float) -> tuple:
+    """(U, dU/dx, dU/dy, dU/dz) of the cubic B-spline with coefficients ``coef`` on the grid of
+    origin ``lo`` [m] and 1 / spacing ``inv_h`` [1/m] at r (3,) [m] (stencil must be in bounds)."""
     ux = (r[0] - lo[0]) * inv_h
     uy = (r[1] - lo[1]) * inv_h
     uz = (r[2] - lo[2]) * inv_h
@@ -99,9 +106,15 @@ def _spline_eval(
             gx += dx[a] * wy[b] * su
             gy += wx[a] * dy[b] * su
             gz += wab * sdz
-    out[0] = gx * inv_h
-    out[1] = gy * inv_h
-    out[2] = gz * inv_h
+    return u, gx * inv_h, gy * inv_h, gz * inv_h
+
+
+@njit(cache=True, fastmath=True)
+def _spline_eval(
+    r: np.ndarray, coef: np.ndarray, lo: np.ndarray, inv_h: float, out: np.ndarray
+) -> float:
+    """The B-spline's value [m^2/s^2]; its gradient into ``out`` (3,) [m/s^2]."""
+    u, out[0], out[1], out[2] = _spline_sum(r, coef, lo, inv_h)
     return u
 
 
@@ -166,9 +179,27 @@ def _tri_closest_point(r: np.ndarray, verts: np.ndarray, faces: np.ndarray, f: i
 
 @njit(cache=True, fastmath=True, inline="always")
 def _smooth_eval(r: np.ndarray, data: tuple, out: np.ndarray) -> float:
-    """Grid field inside r_in: the B-spline plus, where listed, the near-surface correction."""
+    """Grid field inside r_in: the B-spline, plus the fine layer's B-spline inside its box, plus,
+    where listed, the near-surface correction."""
     lo, inv_h = data[1], data[2]
-    u = _spline_eval(r, data[0], lo, inv_h, out)
+    u, out[0], out[1], out[2] = _spline_sum(r, data[0], lo, inv_h)
+    fcoef = data[28]
+    if fcoef.shape[0] > 1:
+        # Fine layer: zero outside [1, n - 3] cells per axis (its outer coefficients are 0).
+        flo, finv = data[29], data[30]
+        fx = int(math.floor((r[0] - flo[0]) * finv))
+        fy = int(math.floor((r[1] - flo[1]) * finv))
+        fz = int(math.floor((r[2] - flo[2]) * finv))
+        if (
+            1 <= fx <= fcoef.shape[0] - 3
+            and 1 <= fy <= fcoef.shape[1] - 3
+            and 1 <= fz <= fcoef.shape[2] - 3
+        ):
+            uf, ax, ay, az = _spline_sum(r, fcoef, flo, finv)
+            u += uf
+            out[0] += ax
+            out[1] += ay
+            out[2] += az
     ns_ptr = data[23]
     if ns_ptr.shape[0] > 1:
         ix = int(math.floor((r[0] - lo[0]) * inv_h))

@@ -135,14 +135,7 @@ def rhs(
     rs = wk[6:9]
     rn = wk[9:12]
     ap = wk[12:15]
-    if frame == 0:
-        rb[0] = c * y[0] + s * y[1]
-        rb[1] = -s * y[0] + c * y[1]
-        rb[2] = y[2]
-    else:
-        rb[0] = y[0]
-        rb[1] = y[1]
-        rb[2] = y[2]
+    _body_position(frame, c, s, y, rb)
     _gravity_accel(rb, gdata, ab)
     ap[0] = 0.0
     ap[1] = 0.0
@@ -193,12 +186,10 @@ def rhs_batch(
 
 
 @njit(cache=True, inline="always")
-def _to_body(t: float, y: np.ndarray, sp: Spin, pb: np.ndarray) -> None:
-    """Body-fixed position of state y (integration frame) at t into pb (3,)."""
-    if sp.frame == 0:
-        th = sp.w0 * t + 0.5 * sp.wdot * t * t
-        c = np.cos(th)
-        s = np.sin(th)
+def _body_position(frame: int, c: float, s: float, y: np.ndarray, pb: np.ndarray) -> None:
+    """Body-fixed position of state y into pb (3,): rotated by the body angle (cos c, sin s)
+    about z in the inertial frame (0), as is in the body frame (1)."""
+    if frame == 0:
         pb[0] = c * y[0] + s * y[1]
         pb[1] = -s * y[0] + c * y[1]
         pb[2] = y[2]
@@ -206,6 +197,16 @@ def _to_body(t: float, y: np.ndarray, sp: Spin, pb: np.ndarray) -> None:
         pb[0] = y[0]
         pb[1] = y[1]
         pb[2] = y[2]
+
+
+@njit(cache=True, inline="always")
+def _to_body(t: float, y: np.ndarray, sp: Spin, pb: np.ndarray) -> None:
+    """Body-fixed position of state y (integration frame) at t into pb (3,)."""
+    if sp.frame == 0:
+        th = sp.w0 * t + 0.5 * sp.wdot * t * t
+        _body_position(0, np.cos(th), np.sin(th), y, pb)
+    else:
+        _body_position(1, 1.0, 0.0, y, pb)
 
 
 @njit(cache=True, inline="always")

@@ -83,6 +83,36 @@ def _hyp2f1b(z: float) -> float:
             return sj
 
 
+@njit(cache=True, fastmath=_FM, error_model=_EM, inline="always")
+def _lancaster_d(x: float, y: float, z: float, e: float, lam: float, n_revs: int) -> float:
+    """The angle term d of Lancaster's time of flight (Izzo 2015, eq. 18): n pi + acos(g) on an
+    ellipse (e = x^2 - 1 < 0), log(y (z - lambda x) + g) on a hyperbola, g = x z - lambda e,
+    y = sqrt(|e|), z = sqrt(1 + lambda^2 e)."""
+    g = x * z - lam * e
+    if e < 0.0:
+        g = min(1.0, max(-1.0, g))
+        return n_revs * _PI + math.acos(g)
+    return math.log(y * (z - lam * x) + g)
+
+
+@njit(cache=True, fastmath=_FM, error_model=_EM, inline="always")
+def terminal_speeds(
+    mu: float, s: float, c: float, r1n: float, r2n: float, lam: float, lam2: float, x: float
+) -> tuple[float, float, float, float]:
+    """Radial and transverse speeds at both ends from the solution x (Izzo 2015, Algorithm 1,
+    lines 21-25): ``(vr1, vr2, vt1, vt2)`` [m/s] for semi-perimeter s, chord c, radii r1n, r2n
+    [m] and lambda (signed), lambda^2."""
+    gamma = math.sqrt(mu * s / 2.0)
+    rho = (r1n - r2n) / c
+    sigma = math.sqrt(max(0.0, 1.0 - rho * rho))
+    y = math.sqrt(1.0 - lam2 + lam2 * x * x)
+    ly = lam * y
+    vr1 = gamma * ((ly - x) - rho * (ly + x)) / r1n
+    vr2 = -gamma * ((ly - x) + rho * (ly + x)) / r2n
+    vt = gamma * sigma * (y + lam * x)
+    return vr1, vr2, vt / r1n, vt / r2n
+
+
 @njit(cache=True, fastmath=_FM, error_model=_EM)
 def x2tof(x: float, n_revs: int, lam: float) -> float:
     """Non-dimensional time of flight T(x) (Izzo 2015, eqs. 9, 18, 20).
@@ -124,13 +154,7 @@ def x2tof(x: float, n_revs: int, lam: float) -> float:
         return t
     # Lancaster (eq. 18)
     y = math.sqrt(rho)
-    g = x * z - lam * e
-    if e < 0.0:
-        g = min(1.0, max(-1.0, g))
-        d = n_revs * _PI + math.acos(g)
-    else:
-        f = y * (z - lam * x)
-        d = math.log(f + g)
+    d = _lancaster_d(x, y, z, e, lam, n_revs)
     return (x - lam * z - d / y) / e
 
 
@@ -168,12 +192,7 @@ def tof_derivs(x: float, n_revs: int, lam: float) -> tuple[float, float, float, 
     rho = abs(e)
     z = math.sqrt(1.0 + l2 * e)
     y = math.sqrt(rho)
-    g = x * z - lam * e
-    if e < 0.0:
-        g = min(1.0, max(-1.0, g))
-        d = n_revs * _PI + math.acos(g)
-    else:
-        d = math.log(y * (z - lam * x) + g)
+    d = _lancaster_d(x, y, z, e, lam, n_revs)
     inv_umx2 = -1.0 / e
     t = -(x - lam * z - d / y) * inv_umx2
     inv_z = 1.0 / z
@@ -384,16 +403,7 @@ def solve_row(
     if status != STATUS_OK:
         return nan, nan, nan, nan, nan, nan, status, iters
     # Terminal velocities (Izzo 2015, algorithm 1, lines 21-25).
-    gamma = math.sqrt(mu * s / 2.0)
-    rho = (r1n - r2n) / c
-    sigma = math.sqrt(max(0.0, 1.0 - rho * rho))
-    y = math.sqrt(1.0 - lam2 + lam2 * x * x)
-    ly = lam * y
-    vr1 = gamma * ((ly - x) - rho * (ly + x)) / r1n
-    vr2 = -gamma * ((ly - x) + rho * (ly + x)) / r2n
-    vt = gamma * sigma * (y + lam * x)
-    vt1 = vt / r1n
-    vt2 = vt / r2n
+    vr1, vr2, vt1, vt2 = terminal_speeds(mu, s, c, r1n, r2n, lam, lam2, x)
     return (
         vr1 * a1x + vt1 * t1x,
         vr1 * a1y + vt1 * t1y,

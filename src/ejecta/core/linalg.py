@@ -44,3 +44,21 @@ def chol_solve(L: np.ndarray, m: int, b: np.ndarray, out: np.ndarray) -> None:
         for k in range(i + 1, m):
             s -= L[k, i] * out[k]
         out[i] = s / L[i, i]
+
+
+@njit(cache=True)
+def chol_solve_rows(L: np.ndarray, m: int, B: np.ndarray, n: int, X: np.ndarray) -> None:
+    """Solve (L L^T) X[i, :m] = B[i, :m] for the rows i < n (the gain K = P H^T S^-1 of a
+    symmetric S = L L^T, one row at a time); the same arithmetic as :func:`chol_solve` per row,
+    in one call."""
+    for i in range(n):
+        for r in range(m):
+            s = B[i, r]
+            for c in range(r):
+                s -= L[r, c] * X[i, c]
+            X[i, r] = s / L[r, r]
+        for r in range(m - 1, -1, -1):
+            s = X[i, r]
+            for c in range(r + 1, m):
+                s -= L[c, r] * X[i, c]
+            X[i, r] = s / L[r, r]

@@ -17,6 +17,8 @@ import math
 import numpy as np
 from numba import njit
 
+from ejecta.core.lambert import terminal_speeds
+
 
 def n_params(sizes: tuple[int, ...] | list[int]) -> int:
     """Number of weights and biases of a network with layer sizes ``sizes``."""
@@ -137,24 +139,7 @@ def forward_into(params: np.ndarray, sizes: np.ndarray, x: np.ndarray, out: np.n
     z = np.empty(width)
     for i in range(sizes[0]):
         a[i] = x[i]
-    k = 0
-    n_layers = sizes.shape[0] - 1
-    for li in range(n_layers):
-        n_in = sizes[li]
-        n_out = sizes[li + 1]
-        for j in range(n_out):
-            s = params[k + n_in * n_out + j]
-            row = k + j * n_in
-            for i in range(n_in):
-                s += params[row + i] * a[i]
-            z[j] = s
-        k += n_in * n_out + n_out
-        if li < n_layers - 1:
-            for j in range(n_out):
-                a[j] = _tanh(z[j])
-        else:
-            for j in range(n_out):
-                out[j] = z[j]
+    _forward_scratch(params, 0, sizes, 0, sizes.shape[0] - 1, a, z, out, 0)
 
 
 @njit(cache=True, fastmath=True)
@@ -291,16 +276,9 @@ def izzo_surrogate_batch(
         a[1] = (math.log(t) - scal[1]) / scal[3]
         _forward_scratch(params, 0, sizes, 0, nl, a, z, o, 0)
         x = math.expm1(scal[4] + scal[5] * o[0])
-        gamma = math.sqrt(mu * s / 2.0)
-        rho = (r1n - r2n) / c
-        sigma = math.sqrt(max(0.0, 1.0 - rho * rho))
-        yy = math.sqrt(1.0 - lam2 + lam2 * x * x)
-        ly = lam * yy
-        vr1 = gamma * ((ly - x) - rho * (ly + x)) / r1n
-        vr2 = -gamma * ((ly - x) + rho * (ly + x)) / r2n
-        vt = gamma * sigma * (yy + lam * x)
-        vt1 = sg * vt / r1n
-        vt2 = sg * vt / r2n
+        vr1, vr2, vt1, vt2 = terminal_speeds(mu, s, c, r1n, r2n, lam, lam2, x)
+        vt1 *= sg
+        vt2 *= sg
         v1[k, 0] = vr1 * a1x + vt1 * (hy * a1z - hz * a1y)
         v1[k, 1] = vr1 * a1y + vt1 * (hz * a1x - hx * a1z)
         v1[k, 2] = vr1 * a1z + vt1 * (hx * a1y - hy * a1x)

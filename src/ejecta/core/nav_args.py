@@ -114,7 +114,6 @@ class FilterWork(NamedTuple):
     K: np.ndarray
     nu: np.ndarray
     w: np.ndarray
-    col: np.ndarray
     E: np.ndarray
     Tf: np.ndarray
     zvec: np.ndarray

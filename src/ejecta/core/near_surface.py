@@ -300,3 +300,165 @@ def facet_geometry(verts: np.ndarray, faces: np.ndarray, fnorm: np.ndarray) -> t
         quad,
         np.ascontiguousarray(area),
     )
+
+
+# ----------------------------------------------------------------------------------------------
+# Precomputation: window lists per grid cell, corrections at grid nodes (numba, no Python lists)
+# ----------------------------------------------------------------------------------------------
+
+
+@njit(cache=True, parallel=True)
+def _window_pass(
+    q: np.ndarray,
+    pad: float,
+    cent: np.ndarray,
+    b: np.ndarray,
+    blo: np.ndarray,
+    binv: float,
+    nb: np.ndarray,
+    bstart: np.ndarray,
+    border: np.ndarray,
+    start: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """Count (``out`` empty) or fill, per query point q[k], the facets f with
+    |q - cent_f| < b_f + pad, scanning the 3 x 3 x 3 buckets of side >= max(b) + pad around q."""
+    fill = out.shape[0] > 0
+    for k in prange(q.shape[0]):
+        ix = int(math.floor((q[k, 0] - blo[0]) * binv))
+        iy = int(math.floor((q[k, 1] - blo[1]) * binv))
+        iz = int(math.floor((q[k, 2] - blo[2]) * binv))
+        n = 0
+        pos = start[k] if fill else 0
+        for i in range(max(ix - 1, 0), min(ix + 2, nb[0])):
+            for j in range(max(iy - 1, 0), min(iy + 2, nb[1])):
+                for m in range(max(iz - 1, 0), min(iz + 2, nb[2])):
+                    bk = (i * nb[1] + j) * nb[2] + m
+                    for t in range(bstart[bk], bstart[bk + 1]):
+                        f = border[t]
+                        dx = q[k, 0] - cent[f, 0]
+                        dy = q[k, 1] - cent[f, 1]
+                        dz = q[k, 2] - cent[f, 2]
+                        rr = b[f] + pad
+                        if dx * dx + dy * dy + dz * dz < rr * rr:
+                            if fill:
+                                out[pos + n] = f
+                            n += 1
+        if fill:
+            out[pos : pos + n] = np.sort(out[pos : pos + n])
+        else:
+            start[k + 1] = n
+
+
+def window_lists(
+    q: np.ndarray, pad: float, cent: np.ndarray, b: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """For query points q (N,3) [m], the facets whose window (radius b (F,) [m] about the
+    centroids cent (F,3)) reaches within ``pad`` [m] of the point, in CSR form: ``start``
+    (N+1,) int64 and ``facets`` (K,) int32, each list ascending (one run of records)."""
+    q = np.ascontiguousarray(q, dtype=np.float64)
+    cent = np.ascontiguousarray(cent, dtype=np.float64)
+    b = np.ascontiguousarray(b, dtype=np.float64)
+    side = float(b.max()) + float(pad)
+    blo = cent.min(axis=0) - 1e-6 * side
+    nb = (np.floor((cent.max(axis=0) - blo) / side).astype(np.int64) + 1).astype(np.int64)
+    ijk = np.floor((cent - blo) / side).astype(np.int64)
+    lin = (ijk[:, 0] * nb[1] + ijk[:, 1]) * nb[2] + ijk[:, 2]
+    border = np.argsort(lin, kind="stable").astype(np.int64)
+    bstart = np.zeros(int(np.prod(nb)) + 1, dtype=np.int64)
+    np.add.at(bstart, lin + 1, 1)
+    bstart = np.cumsum(bstart)
+    start = np.zeros(len(q) + 1, dtype=np.int64)
+    empty = np.zeros(0, dtype=np.int32)
+    _window_pass(q, float(pad), cent, b, blo, 1.0 / side, nb, bstart, border, start, empty)
+    start = np.cumsum(start)
+    facets = np.empty(int(start[-1]), dtype=np.int32)
+    if len(facets):
+        _window_pass(q, float(pad), cent, b, blo, 1.0 / side, nb, bstart, border, start, facets)
+    return start, facets
+
+
+@njit(cache=True, parallel=True)
+def correction_cells(
+    p: np.ndarray,
+    lo: np.ndarray,
+    inv_h: float,
+    ptr: np.ndarray,
+    start: np.ndarray,
+    facets: np.ndarray,
+    grho: float,
+    rec: np.ndarray,
+    inv_rk: float,
+    u: np.ndarray,
+) -> None:
+    """Correction C (N,) [m^2/s^2] at points p (N,3) from the cell lists of the grid cell each
+    lies in (cell map ``ptr``, origin ``lo`` [m], 1 / spacing ``inv_h`` [1/m]; 0 where none)."""
+    n0, n1, n2 = ptr.shape
+    for k in prange(p.shape[0]):
+        ix = min(max(int(math.floor((p[k, 0] - lo[0]) * inv_h)), 0), n0 - 1)
+        iy = min(max(int(math.floor((p[k, 1] - lo[1]) * inv_h)), 0), n1 - 1)
+        iz = min(max(int(math.floor((p[k, 2] - lo[2]) * inv_h)), 0), n2 - 1)
+        c = ptr[ix, iy, iz]
+        u[k] = 0.0
+        if c >= 0:
+            tmp = np.zeros(3)
+            u[k] = correction_at(p[k], c, grho, start, facets, rec, inv_rk, tmp)
+
+
+@njit(cache=True, parallel=True)
+def difference_nodes(
+    flo: np.ndarray,
+    fh: float,
+    lo: np.ndarray,
+    inv_h: float,
+    ptr_a: np.ndarray,
+    start_a: np.ndarray,
+    facets_a: np.ndarray,
+    rec_a: np.ndarray,
+    inv_rk_a: float,
+    ptr_b: np.ndarray,
+    start_b: np.ndarray,
+    facets_b: np.ndarray,
+    rec_b: np.ndarray,
+    inv_rk_b: float,
+    grho: float,
+    out: np.ndarray,
+) -> None:
+    """C_a - C_b [m^2/s^2] at the nodes flo + fh (i, j, k) of the 3-D array ``out``: two
+    corrections with their own windows, both from cell lists on the grid (lo, inv_h)."""
+    n0, n1, n2 = ptr_a.shape
+    for i in prange(out.shape[0]):
+        r = np.empty(3)
+        tmp = np.zeros(3)
+        r[0] = flo[0] + fh * i
+        ix = int(math.floor((r[0] - lo[0]) * inv_h))
+        for j in range(out.shape[1]):
+            r[1] = flo[1] + fh * j
+            iy = int(math.floor((r[1] - lo[1]) * inv_h))
+            for m in range(out.shape[2]):
+                r[2] = flo[2] + fh * m
+                iz = int(math.floor((r[2] - lo[2]) * inv_h))
+                v = 0.0
+                if 0 <= ix < n0 and 0 <= iy < n1 and 0 <= iz < n2:
+                    c = ptr_a[ix, iy, iz]
+                    if c >= 0:
+                        v += correction_at(r, c, grho, start_a, facets_a, rec_a, inv_rk_a, tmp)
+                    c = ptr_b[ix, iy, iz]
+                    if c >= 0:
+                        v -= correction_at(r, c, grho, start_b, facets_b, rec_b, inv_rk_b, tmp)
+                out[i, j, m] = v
+
+
+def morton_order(points: np.ndarray, bits: int = 10) -> np.ndarray:
+    """Permutation (N,) sorting points (N,3) [m] along the Morton (Z-order) curve of their
+    bounding box (``bits`` per axis; Morton 1966, IBM technical report): nearby points get
+    nearby indices, so records stored in this order are read in few contiguous runs."""
+    p = np.asarray(points, dtype=np.float64)
+    lo = p.min(axis=0)
+    span = max(float((p.max(axis=0) - lo).max()), 1e-300)
+    q = np.minimum(((p - lo) / span * (1 << bits)).astype(np.int64), (1 << bits) - 1)
+    code = np.zeros(len(p), dtype=np.int64)
+    for bit in range(bits):
+        for axis in range(3):
+            code |= ((q[:, axis] >> bit) & 1) << (3 * bit + axis)
+    return np.argsort(code, kind="stable")

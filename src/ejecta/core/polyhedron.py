@@ -25,9 +25,14 @@ U > 0 with a = grad U.
 import numpy as np
 from numba import njit, prange
 
+from ejecta.core.surface import ray_triangle
+
 
 @njit(cache=True, fastmath=True)
-def _relative(r: np.ndarray, verts: np.ndarray, rel: np.ndarray, rn: np.ndarray) -> None:
+def _relative(r: np.ndarray, verts: np.ndarray) -> tuple:
+    """Vectors (V,3) [m] from r to the vertices and their lengths (V,) [m]."""
+    rel = np.empty((verts.shape[0], 3))
+    rn = np.empty(verts.shape[0])
     for i in range(verts.shape[0]):
         x = verts[i, 0] - r[0]
         y = verts[i, 1] - r[1]
@@ -36,6 +41,7 @@ def _relative(r: np.ndarray, verts: np.ndarray, rel: np.ndarray, rn: np.ndarray)
         rel[i, 1] = y
         rel[i, 2] = z
         rn[i] = np.sqrt(x * x + y * y + z * z)
+    return rel, rn
 
 
 @njit(cache=True, fastmath=True)
@@ -81,10 +87,7 @@ def field_at(r: np.ndarray, data: tuple, a_out: np.ndarray, g_out: np.ndarray) -
         U [m^2/s^2]. The Laplacian is ``trace(g_out)``.
     """
     grho, verts, faces, fnorm, edges, edyad, elen = data
-    nv = verts.shape[0]
-    rel = np.empty((nv, 3))
-    rn = np.empty(nv)
-    _relative(r, verts, rel, rn)
+    rel, rn = _relative(r, verts)
     u = 0.0
     ax = 0.0
     ay = 0.0
@@ -152,10 +155,7 @@ def field_at(r: np.ndarray, data: tuple, a_out: np.ndarray, g_out: np.ndarray) -
 def accel_potential_at(r: np.ndarray, data: tuple, out: np.ndarray) -> float:
     """Acceleration into ``out`` (3,) [m/s^2] and return U [m^2/s^2] (W&S 1997 eqs. 12-13)."""
     grho, verts, faces, fnorm, edges, edyad, elen = data
-    nv = verts.shape[0]
-    rel = np.empty((nv, 3))
-    rn = np.empty(nv)
-    _relative(r, verts, rel, rn)
+    rel, rn = _relative(r, verts)
     u = 0.0
     ax = 0.0
     ay = 0.0
@@ -208,10 +208,7 @@ def potential_omega_at(r: np.ndarray, data: tuple) -> tuple:
     The solid-angle sum is 4 pi inside, 0 outside (W&S 1997 eq. 16).
     """
     grho, verts, faces, fnorm, edges, edyad, elen = data
-    nv = verts.shape[0]
-    rel = np.empty((nv, 3))
-    rn = np.empty(nv)
-    _relative(r, verts, rel, rn)
+    rel, rn = _relative(r, verts)
     u = 0.0
     for e in range(edges.shape[0]):
         i = edges[e, 0]
@@ -234,10 +231,7 @@ def potential_omega_at(r: np.ndarray, data: tuple) -> tuple:
 @njit(cache=True, fastmath=True)
 def solid_angle_sum(r: np.ndarray, verts: np.ndarray, faces: np.ndarray) -> float:
     """Sum of signed facet solid angles seen from r: 4 pi inside, 0 outside, 2 pi on a face."""
-    nv = verts.shape[0]
-    rel = np.empty((nv, 3))
-    rn = np.empty(nv)
-    _relative(r, verts, rel, rn)
+    rel, rn = _relative(r, verts)
     s = 0.0
     for f in range(faces.shape[0]):
         s += _solid_angle(rel, rn, faces[f, 0], faces[f, 1], faces[f, 2])
@@ -281,36 +275,8 @@ def ray_cast_outermost(d: np.ndarray, verts: np.ndarray, faces: np.ndarray) -> t
     best_t = -1.0
     best_f = -1
     for f in range(faces.shape[0]):
-        a = faces[f, 0]
-        b = faces[f, 1]
-        c = faces[f, 2]
-        e1x = verts[b, 0] - verts[a, 0]
-        e1y = verts[b, 1] - verts[a, 1]
-        e1z = verts[b, 2] - verts[a, 2]
-        e2x = verts[c, 0] - verts[a, 0]
-        e2y = verts[c, 1] - verts[a, 1]
-        e2z = verts[c, 2] - verts[a, 2]
-        px = d[1] * e2z - d[2] * e2y
-        py = d[2] * e2x - d[0] * e2z
-        pz = d[0] * e2y - d[1] * e2x
-        det = e1x * px + e1y * py + e1z * pz
-        if det == 0.0:
-            continue
-        inv = 1.0 / det
-        tx = -verts[a, 0]
-        ty = -verts[a, 1]
-        tz = -verts[a, 2]
-        uu = (tx * px + ty * py + tz * pz) * inv
-        if uu < -1e-12 or uu > 1.0 + 1e-12:
-            continue
-        qx = ty * e1z - tz * e1y
-        qy = tz * e1x - tx * e1z
-        qz = tx * e1y - ty * e1x
-        vv = (d[0] * qx + d[1] * qy + d[2] * qz) * inv
-        if vv < -1e-12 or uu + vv > 1.0 + 1e-12:
-            continue
-        t = (e2x * qx + e2y * qy + e2z * qz) * inv
-        if t > best_t:
+        t = ray_triangle(0.0, 0.0, 0.0, d[0], d[1], d[2], verts, faces, f, 1e-12)
+        if t > best_t:  # False for NaN (no hit)
             best_t = t
             best_f = f
     return best_t, best_f

@@ -66,10 +66,12 @@ def ray_triangle(
     verts: np.ndarray,
     faces: np.ndarray,
     f: int,
+    slack: float = 0.0,
 ) -> float:
     """Ray parameter t of the hit of o + t d with facet f (Moller-Trumbore), or NaN if none.
 
     Any t (also negative) is returned when the line hits the triangle; callers bound it.
+    ``slack`` widens the barycentric bounds (0: exact, as the inside test's parity needs).
     """
     a = faces[f, 0]
     b = faces[f, 1]
@@ -91,13 +93,13 @@ def ray_triangle(
     ty = oy - verts[a, 1]
     tz = oz - verts[a, 2]
     u = (tx * px + ty * py + tz * pz) * inv
-    if u < 0.0 or u > 1.0:
+    if u < -slack or u > 1.0 + slack:
         return np.nan
     qx = ty * e1z - tz * e1y
     qy = tz * e1x - tx * e1z
     qz = tx * e1y - ty * e1x
     v = (dx * qx + dy * qy + dz * qz) * inv
-    if v < 0.0 or u + v > 1.0:
+    if v < -slack or u + v > 1.0 + slack:
         return np.nan
     return (e2x * qx + e2y * qy + e2z * qz) * inv
 

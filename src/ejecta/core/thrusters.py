@@ -97,6 +97,55 @@ def _normal_of(A: np.ndarray, s: np.ndarray, out: np.ndarray) -> bool:
     return True
 
 
+@njit(cache=True, inline="always")
+def _facet_support(
+    A: np.ndarray, s: np.ndarray, nvec: np.ndarray, on: np.ndarray, p: np.ndarray
+) -> tuple[float, float, float, float, float, float]:
+    """Support of the columns off facet ``s`` (5 indices) along its normal ``nvec`` (6,).
+
+    Marks the facet's columns in ``on`` (N,), writes each column's projection ``p[i] = n . A_i``
+    (0 on the facet) and returns ``(h+, h-, b1+, b2+, b1-, b2-)``: the sums of the positive
+    projections and of the magnitudes of the negative ones (the command-ball extents on the two
+    sides of the facet), and the largest and second-largest projection on each side
+    (``_NO_COLUMN`` where there is none). Inlined, so a caller that drops the last four pays
+    nothing for them.
+    """
+    N = A.shape[1]
+    for i in range(N):
+        on[i] = False
+    for c in range(5):
+        on[s[c]] = True
+    hp = 0.0
+    hm = 0.0
+    b1p = _NO_COLUMN
+    b2p = _NO_COLUMN
+    b1m = _NO_COLUMN
+    b2m = _NO_COLUMN
+    for i in range(N):
+        if on[i]:
+            p[i] = 0.0
+            continue
+        v = 0.0
+        for r in range(6):
+            v += nvec[r] * A[r, i]
+        p[i] = v
+        if v > 0.0:
+            hp += v
+        else:
+            hm -= v
+        if v > b1p:
+            b2p = b1p
+            b1p = v
+        elif v > b2p:
+            b2p = v
+        if -v > b1m:
+            b2m = b1m
+            b1m = -v
+        elif -v > b2m:
+            b2m = -v
+    return hp, hm, b1p, b2p, b1m, b2m
+
+
 @njit(cache=True)
 def radius_stats(A: np.ndarray, subs: np.ndarray) -> tuple:
     """Exact nominal and single-failure command-ball radii of ``Z = A [0,1]^N``.
@@ -133,38 +182,7 @@ def radius_stats(A: np.ndarray, subs: np.ndarray) -> tuple:
         s = subs[si]
         if not _normal_of(A, s, nvec):
             continue
-        for i in range(N):
-            on[i] = False
-        for c in range(5):
-            on[s[c]] = True
-        hp = 0.0
-        hm = 0.0
-        b1p = _NO_COLUMN
-        b2p = _NO_COLUMN
-        b1m = _NO_COLUMN
-        b2m = _NO_COLUMN
-        for i in range(N):
-            if on[i]:
-                p[i] = 0.0
-                continue
-            v = 0.0
-            for r in range(6):
-                v += nvec[r] * A[r, i]
-            p[i] = v
-            if v > 0.0:
-                hp += v
-            else:
-                hm -= v
-            if v > b1p:
-                b2p = b1p
-                b1p = v
-            elif v > b2p:
-                b2p = v
-            if -v > b1m:
-                b2m = b1m
-                b1m = -v
-            elif -v > b2m:
-                b2m = -v
+        hp, hm, b1p, b2p, b1m, b2m = _facet_support(A, s, nvec, on, p)
         r_nom = min(r_nom, hp, hm)
         margin1 = min(margin1, b1p, b1m)
         margin2 = min(margin2, b2p, b2m)
@@ -246,24 +264,7 @@ def failure_terms(A: np.ndarray, subs: np.ndarray, objective: int) -> np.ndarray
         s = subs[si]
         if not _normal_of(A, s, nvec):
             continue
-        for i in range(N):
-            on[i] = False
-        for c in range(5):
-            on[s[c]] = True
-        hp = 0.0
-        hm = 0.0
-        for i in range(N):
-            if on[i]:
-                p[i] = 0.0
-                continue
-            v = 0.0
-            for r in range(6):
-                v += nvec[r] * A[r, i]
-            p[i] = v
-            if v > 0.0:
-                hp += v
-            else:
-                hm -= v
+        hp, hm, _, _, _, _ = _facet_support(A, s, nvec, on, p)
         if objective == 1:
             out[si, 0, 0] = min(hp, hm)
             out[si, 1, 0] = max(hp, hm)

@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from ejecta.config import apply_overrides
 from ejecta.dynamics import Outcome, gravity_for_propagation, propagate_batch
 from ejecta.environment.config import (
     CameraConfig,
@@ -459,8 +460,13 @@ def run_scenario(
     progress: Callable[[int, int], None] | None = None,
     **overrides: Any,
 ) -> tuple[pd.DataFrame, dict[str, Any]]:
-    """Run a validated scenario; returns (table, resolved config dict for the manifest)."""
-    sc = scenario.model_copy(update={k: v for k, v in overrides.items() if v is not None})
+    """Run a validated scenario; returns (table, resolved config dict for the manifest).
+
+    ``overrides`` (``days=2``, ``seed=3``, dotted keys as ``**{"dynamics.t_max_s": 3600.0}``)
+    go through :func:`ejecta.config.apply_overrides`, validated like the file; a ``None`` sets
+    the field to None (leave an option out to keep the scenario's value).
+    """
+    sc = apply_overrides(scenario, overrides, "run_scenario overrides") if overrides else scenario
     model = resolve_launch_model(sc.preset, sc.launch)
     dyn = scenario_dynamics(sc)
     obs = scenario_observation(sc)

@@ -9,11 +9,12 @@ decides success by a caging test (:mod:`.capture`) and measures capture envelope
 (:mod:`.envelope`).
 
 The shipped design is a family of five geometrically similar members (:mod:`.designs`), the
-daughter carrying the member for the estimated particle size; MuJoCo timestep and contact
-parameters follow the geometry (:func:`.model.geometric_timestep`); contact pressure and the
-crush test follow Hertz (:mod:`.contact`); the capture-probability envelope is measured on
-seeded rocks per cell with Wilson intervals (:mod:`.envelope`), weighted over the mission's
-contacts in :mod:`.population`; :mod:`.search` is the pymoo design search.
+daughter carrying the member for the estimated particle size; the MuJoCo contact stiffness
+follows the padded link's Hertz impact on the rock (:func:`.model.contact_timeconst`) and the
+timestep the geometry, the speeds and that contact (:func:`.model.geometric_timestep`); contact
+pressure and the crush test follow Hertz (:mod:`.contact`); the capture-probability envelope
+is measured on seeded rocks per cell with Wilson intervals (:mod:`.envelope`), weighted over
+the mission's contacts in :mod:`.population`; :mod:`.search` is the pymoo design search.
 
 Public API::
 

@@ -4,6 +4,11 @@ Success is decided by a test, never by eye (issue 8):
 
 1. **Damped** - at the end of the hold phase the rock's angular rate relative to the bus is below
    ``rate_tolerance`` and the speed of its centre relative to the bus below ``speed_tolerance``.
+   The hold lasts ``hold_time`` and then goes on until the rock is quiet with a margin (rate
+   and speed below ``damp_margin`` = 0.5 of the tolerances) or ``hold_time_max`` is reached,
+   so a rock still settling is not judged on a knife edge (issue 14: halving the timestep
+   changed 3 of 50 outcomes, all loosely caged 1 cm rocks whose rate sat at 0.32-0.36 rad/s
+   after 0.5 s, against 0.11-0.12 at the half step).
 2. **Caged** - from the held state, the rock is pulled in each of nine directions of the bus
    frame (+z away from the bus, +-x, +-y, and the four diagonals at 45 deg from +z), each time
    from the same saved state, with a small force ``m_rock * pull_accel`` on the rock and its
@@ -13,7 +18,11 @@ Success is decided by a test, never by eye (issue 8):
    one moves at most its clearance in the cage, so the two separate clearly. This is the
    practical form of caging (Rimon & Blake, IJRR 18(9), 1999: the object
    cannot escape the closed-hand configuration), probed with finite pulls rather than computed
-   on configuration space, so it also counts friction.
+   on configuration space, so it also counts friction. The drives are all locked and a worm is
+   not back-drivable, so the pulls run on the scene with the arms rigid at their held angles
+   (:func:`ejecta.grappler.model.build_held_model`: 12 DOF, no lock constraints, a step 2-4x
+   cheaper; against the locked-joint scene the same verdict, displacements within a median
+   0.04 mm, ``tests/grappler/test_grappler_held.py``).
 
 Reported alongside: peak and holding contact force on the rock, time to capture, drive work and
 estimated electrical energy, how far the arms swept beyond the rock's far side.
@@ -31,7 +40,7 @@ import numpy as np
 from ejecta.grappler.config import GrappleScenario
 from ejecta.grappler.contact import effective_modulus, hertz_peak_pressure, windowed_peak
 from ejecta.grappler.controller import CaptureController, State
-from ejecta.grappler.model import build_model, initial_data
+from ejecta.grappler.model import build_held_model, build_model, held_data, initial_data
 
 #: Pull directions of the cage test, in the bus frame (unit vectors).
 _D = 1.0 / math.sqrt(2.0)
@@ -129,17 +138,21 @@ def _design_name(sc: GrappleScenario) -> str:
 def cage_test(ctl: CaptureController) -> tuple[bool, np.ndarray]:
     """Pull the held rock in :data:`PULL_DIRECTIONS`; see the module docstring.
 
+    Every drive is locked during the test and a locked worm is not back-drivable, so the pulls
+    run on the scene with the arms rigid at their held angles
+    (:func:`ejecta.grappler.model.build_held_model`), from the held bus and rock states.
+
     Returns
     -------
     caged : bool
     displacement : (9,) array
         Rock displacement relative to the bus at the end of each pull [m].
     """
-    gm, m = ctl.gm, ctl.m
     c = ctl.cfg.controller
-    saved = mujoco.MjData(m)
-    mujoco.mj_copyData(saved, m, ctl.d)
-    mass = float(m.body_mass[gm.rock_body])
+    hm = build_held_model(ctl.gm, ctl.q)
+    m = hm.model
+    saved = held_data(hm, ctl.gm, ctl.d)
+    mass = float(m.body_mass[hm.rock_body])
     n_steps = max(1, round(c.pull_time / m.opt.timestep))
     free_drift = 0.5 * c.pull_accel * c.pull_time**2
     limit = min(c.cage_tolerance * 0.5 * ctl.cfg.rock.diameter, 0.5 * free_drift)
@@ -147,16 +160,15 @@ def cage_test(ctl: CaptureController) -> tuple[bool, np.ndarray]:
     work = mujoco.MjData(m)
     for i, u_s in enumerate(PULL_DIRECTIONS):
         mujoco.mj_copyData(work, m, saved)
-        r_bus = work.xmat[gm.bus_body].reshape(3, 3)
-        dx0 = work.xipos[gm.rock_body] - work.xpos[gm.bus_body]
-        r0 = r_bus.T @ dx0
+        r_bus = work.xmat[hm.bus_body].reshape(3, 3)
+        r0 = r_bus.T @ (work.xipos[hm.rock_body] - work.xpos[hm.bus_body])
         f_n = r_bus @ (mass * c.pull_accel * u_s)
         work.xfrc_applied[:] = 0.0
-        work.xfrc_applied[gm.rock_body, :3] = f_n
-        work.xfrc_applied[gm.bus_body, :3] = -f_n
+        work.xfrc_applied[hm.rock_body, :3] = f_n
+        work.xfrc_applied[hm.bus_body, :3] = -f_n
         mujoco.mj_step(m, work, n_steps)
-        r_bus = work.xmat[gm.bus_body].reshape(3, 3)
-        r1 = r_bus.T @ (work.xipos[gm.rock_body] - work.xpos[gm.bus_body])
+        r_bus = work.xmat[hm.bus_body].reshape(3, 3)
+        r1 = r_bus.T @ (work.xipos[hm.rock_body] - work.xpos[hm.bus_body])
         disp[i] = float(np.linalg.norm(r1 - r0))
     return bool(np.all(disp < limit)), disp
 
@@ -164,15 +176,8 @@ def cage_test(ctl: CaptureController) -> tuple[bool, np.ndarray]:
 def run_capture(
     scenario: GrappleScenario | None = None,
     *,
-    rock_size: float | None = None,
-    offset: float | None = None,
-    spin: float | None = None,
-    rel_speed: float | None = None,
-    seed: int | None = None,
-    strategy: str | None = None,
-    design: str | None = None,
     return_log: bool = False,
-    **overrides: Any,
+    **inputs: Any,
 ) -> dict[str, Any]:
     """Simulate one capture and test whether it succeeded.
 
@@ -180,103 +185,141 @@ def run_capture(
     ----------
     scenario : GrappleScenario, optional
         Full parameter set; defaults to :class:`GrappleScenario()`.
-    rock_size : float, optional
-        Volume-equivalent rock diameter [m] (0.005-0.15).
-    offset : float, optional
-        Lateral offset of the rock's centre from the grappler axis at deployment [m].
-    spin : float, optional
-        Rock spin rate relative to the bus [rad/s].
-    rel_speed : float, optional
-        Closing speed along the axis [m/s].
-    seed : int, optional
-        Root seed (rock shape and attitude).
-    strategy : {"ripple", "sequential", "naive"}, optional
-        Deployment strategy (see :mod:`ejecta.grappler.controller`).
-    design : str, optional
-        Family member (``"xs"``, ``"s"``, ``"m"``, ``"l"``) or ``"auto"``: the design the mission
-        sends for ``rock_size`` (:func:`ejecta.grappler.designs.default_design_for`). Default:
-        ``"auto"`` when no ``scenario`` is given, else the scenario's own design.
     return_log : bool
         Include the time histories (``"log"``) and the compiled model (``"model"``).
-    **overrides
-        Further dotted overrides, e.g. ``**{"arms.n_arms": 4}``.
+    **inputs
+        The keywords of :func:`scenario_with`: ``rock_size`` (volume-equivalent diameter [m],
+        0.005-0.15), ``offset`` (lateral offset from the grappler axis at deployment [m]),
+        ``spin`` (rock spin relative to the bus [rad/s]), ``rel_speed`` (closing speed [m/s]),
+        ``seed`` (rock shape and attitude), ``strategy`` (``"ripple"``, ``"sequential"``,
+        ``"naive"``), ``design`` (family member or ``"auto"``, the member the mission sends for
+        ``rock_size``; default ``"auto"`` when no ``scenario`` is given, else the scenario's own
+        design) and dotted overrides, e.g. ``**{"arms.n_arms": 4}``.
 
     Returns
     -------
     dict
-        ``captured`` (bool), ``caged``, ``damped``, ``reason``, ``peak_contact_force_n``,
-        ``holding_force_n``, ``time_to_capture_s`` (None if not captured), ``drive_work_j``,
-        ``drive_energy_j`` (work / gear efficiency), ``sweep_beyond_m``, ``final_rate_rad_s``,
-        ``final_speed_m_s``, ``cage_displacement_m`` (per pull direction), ``sim_time_s``,
-        ``wall_time_s``, ``realtime_factor``, ``touch_without_contact`` (count, must be 0),
-        the inputs, and the rock mass.
+        ``captured`` (bool), ``caged``, ``damped``, ``crushed``, ``reason``,
+        ``peak_contact_force_n``, ``peak_contact_pressure_pa``, ``holding_force_n``,
+        ``time_to_capture_s`` (None if not captured), ``drive_work_j``, ``drive_energy_j``
+        (work / gear efficiency), ``sweep_beyond_m``, ``final_rate_rad_s``, ``final_speed_m_s``,
+        ``cage_displacement_m`` (per pull direction), ``sim_time_s``, ``wall_time_s``,
+        ``realtime_factor``, ``touch_without_contact`` (count, must be 0), the inputs, and the
+        rock mass.
 
     Raises
     ------
     ejecta.config.ConfigError
         If an argument is outside its allowed range (the message names it).
     """
+    design = inputs.pop("design", None)
     if design is None and scenario is None:
         design = "auto"
-    sc = scenario_with(
-        scenario,
-        rock_size=rock_size,
-        offset=offset,
-        spin=spin,
-        rel_speed=rel_speed,
-        seed=seed,
-        strategy=strategy,
-        design=design,
-        **overrides,
-    )
+    sc = scenario_with(scenario, design=design, **inputs)
     wall0 = time.perf_counter()
     gm = build_model(sc)
     d = initial_data(gm)
     ctl = CaptureController(gm, d)
-    c = sc.controller
-    reason = ""
-    t_limit = c.t_max + c.close_time + c.hold_time + 1.0
+    reason = _simulate(ctl)
+    lg = ctl.log.arrays()
+    test = _success_test(ctl, lg)
+    forces = _contact_figures(ctl, lg)
+    if not reason:
+        reason = test.pop("reason")
+    else:
+        test.pop("reason")
+    if forces["crushed"]:
+        reason = "crushed"
+    captured = bool(test["caged"] and test["damped"] and not forces["crushed"])
+    wall = time.perf_counter() - wall0
+    sim_time = float(d.time) + test.pop("sim_extra")
+    out: dict[str, Any] = {
+        "captured": captured,
+        "crushed": forces.pop("crushed"),
+        "caged": bool(test["caged"]),
+        "damped": bool(test["damped"]),
+        "reason": reason if not captured else "",
+        "design": design if design not in (None, "auto") else _design_name(sc),
+        **forces,
+        "timestep_s": float(gm.model.opt.timestep),
+        "holding_force_n": test["holding"],
+        "time_to_capture_s": test["t_capture"],
+        "deploy_time_s": float((ctl.t_hold if ctl.t_hold == ctl.t_hold else d.time) - ctl.t_deploy),
+        **_drive_figures(ctl, lg),
+        "final_rate_rad_s": test["final_rate"],
+        "final_speed_m_s": test["final_speed"],
+        "cage_displacement_m": [float(x) for x in test["disp"]],
+        "touch_without_contact": int(np.sum(~lg["contact_ok"])),
+        **_inputs_of(sc, gm),
+        "sim_time_s": sim_time,
+        "wall_time_s": wall,
+        "realtime_factor": sim_time / wall if wall > 0 else math.inf,
+    }
+    if return_log:
+        out["log"] = lg
+        out["model"] = gm
+    return out
+
+
+def _simulate(ctl: CaptureController) -> str:
+    """Run the state machine to CHECK or FAILED; the failure reason ("" if it reached CHECK)."""
+    c = ctl.cfg.controller
+    t_limit = c.t_max + c.close_time + c.hold_time_max + 1.0
     while ctl.state not in (State.CHECK, State.FAILED):
         ctl.step()
         if ctl.escaped():
-            reason = "escaped"
             ctl._enter(State.FAILED)
-        elif d.time > t_limit:
-            reason = "timeout"
+            return "escaped"
+        if ctl.d.time > t_limit:
             ctl._enter(State.FAILED)
-    if ctl.state == State.FAILED and not reason:
-        reason = "deployment timeout"
-    lg = ctl.log.arrays()
-    t = lg["t"]
-    states = lg["state"]
-    caged = False
-    disp = np.full(len(PULL_DIRECTIONS), np.nan)
-    damped = False
-    t_capture: float | None = None
-    holding = 0.0
-    final_rate = float(lg["rate_rel"][-1]) if t.size else math.nan
-    final_speed = float(lg["speed_rel"][-1]) if t.size else math.nan
-    sim_extra = 0.0
-    if ctl.state == State.CHECK:
-        damped = final_rate < c.rate_tolerance and final_speed < c.speed_tolerance
-        if damped:  # an undamped rock fails anyway: the cage test is not run (NaN displacements)
-            caged, disp = cage_test(ctl)
-            sim_extra = len(PULL_DIRECTIONS) * c.pull_time
-        hold = states == State.HOLD
-        t_hold = t[hold]
-        if t_hold.size:
-            late = hold & (t >= t_hold[0] + 0.5 * (t_hold[-1] - t_hold[0]))
-            holding = float(np.mean(lg["force_total"][late]))
-        if damped and caged:
-            bad = (lg["rate_rel"] >= c.rate_tolerance) | (lg["speed_rel"] >= c.speed_tolerance)
-            bad |= states < State.HOLD
-            last_bad = t[bad].max() if bad.any() else ctl.t_deploy
-            t_capture = float(last_bad - ctl.t_deploy)
-        if not damped:
-            reason = "not damped"
-        elif not caged:
-            reason = "not caged"
-    # Rock strength: peak Hertzian pressure of the largest single contact (window-averaged).
+            return "timeout"
+    return "" if ctl.state == State.CHECK else "deployment timeout"
+
+
+def _success_test(ctl: CaptureController, lg: dict[str, np.ndarray]) -> dict[str, Any]:
+    """Damped and caged tests, holding force and time to capture (module docstring)."""
+    c = ctl.cfg.controller
+    t, states = lg["t"], lg["state"]
+    out: dict[str, Any] = {
+        "caged": False,
+        "damped": False,
+        "disp": np.full(len(PULL_DIRECTIONS), np.nan),
+        "t_capture": None,
+        "holding": 0.0,
+        "final_rate": float(lg["rate_rel"][-1]) if t.size else math.nan,
+        "final_speed": float(lg["speed_rel"][-1]) if t.size else math.nan,
+        "sim_extra": 0.0,
+        "reason": "",
+    }
+    if ctl.state != State.CHECK:
+        return out
+    damped = out["final_rate"] < c.rate_tolerance and out["final_speed"] < c.speed_tolerance
+    out["damped"] = damped
+    if damped:  # an undamped rock fails anyway: the cage test is not run (NaN displacements)
+        out["caged"], out["disp"] = cage_test(ctl)
+        out["sim_extra"] = len(PULL_DIRECTIONS) * c.pull_time
+    hold = states == State.HOLD
+    t_hold = t[hold]
+    if t_hold.size:
+        late = hold & (t >= t_hold[0] + 0.5 * (t_hold[-1] - t_hold[0]))
+        out["holding"] = float(np.mean(lg["force_total"][late]))
+    if damped and out["caged"]:
+        bad = (lg["rate_rel"] >= c.rate_tolerance) | (lg["speed_rel"] >= c.speed_tolerance)
+        bad |= states < State.HOLD
+        last_bad = t[bad].max() if bad.any() else ctl.t_deploy
+        out["t_capture"] = float(last_bad - ctl.t_deploy)
+    if not damped:
+        out["reason"] = "not damped"
+    elif not out["caged"]:
+        out["reason"] = "not caged"
+    return out
+
+
+def _contact_figures(ctl: CaptureController, lg: dict[str, np.ndarray]) -> dict[str, Any]:
+    """Peak forces, the rock-strength test (Hertz peak pressure of the largest single contact,
+    window-averaged) and the first impact's net force."""
+    sc, gm = ctl.cfg, ctl.gm
+    t, states = lg["t"], lg["state"]
     active = states <= State.HOLD
     f_single = windowed_peak(t[active], lg["force_max"][active]) if active.any() else 0.0
     f_total = windowed_peak(t[active], lg["force_total"][active]) if active.any() else 0.0
@@ -286,33 +329,19 @@ def run_capture(
     p_peak = float(
         hertz_peak_pressure(f_single, 0.5 * sc.arms.link_width, 0.5 * sc.rock.diameter, e_star)
     )
-    crushed = bool(f_single > 0.0 and p_peak > sc.rock.strength)
     # First impact: the net contact force on the rock from its momentum change per control
     # period (zero gravity: contacts are the only force on it), over the first 40 ms after
-    # the first contact: the period-averaged net force, free of sampling aliasing. Like every
-    # single-trajectory peak it is not converged per case (which link touches first, and
-    # when, is itself sensitive: see tests/grappler/test_grappler_convergence.py).
+    # the first contact: the period-averaged net force, free of sampling aliasing.
     first_impact = 0.0
     touching = np.flatnonzero(lg["force_total"] > 0.0)
     if touching.size and t.size > 1:
         i0 = max(int(touching[0]) - 1, 0)
-        sel = (t >= t[i0]) & (t <= t[i0] + 0.04)
-        v = lg["v_rock"][sel]
+        v = lg["v_rock"][(t >= t[i0]) & (t <= t[i0] + 0.04)]
         if len(v) > 1:
             dv = np.linalg.norm(np.diff(v, axis=0), axis=1)
             first_impact = float(dv.max() * gm.model.body_mass[gm.rock_body] / ctl.dt)
-    if crushed:
-        reason = "crushed"
-    captured = bool(caged and damped and not crushed)
-    wall = time.perf_counter() - wall0
-    sim_time = float(d.time) + sim_extra
-    out: dict[str, Any] = {
-        "captured": captured,
-        "crushed": crushed,
-        "caged": bool(caged),
-        "damped": bool(damped),
-        "reason": reason if not captured else "",
-        "design": design if design not in (None, "auto") else _design_name(sc),
+    return {
+        "crushed": bool(f_single > 0.0 and p_peak > sc.rock.strength),
         "peak_contact_force_n": f_total,
         "peak_single_contact_force_n": f_single,
         "peak_contact_pressure_pa": p_peak if f_single > 0.0 else 0.0,
@@ -321,20 +350,25 @@ def run_capture(
         "instant_peak_contact_force_n": float(lg["force_total"][active].max())
         if active.any()
         else 0.0,
-        "timestep_s": float(gm.model.opt.timestep),
-        "holding_force_n": holding,
-        "time_to_capture_s": t_capture,
-        "deploy_time_s": float((ctl.t_hold if ctl.t_hold == ctl.t_hold else d.time) - ctl.t_deploy),
+    }
+
+
+def _drive_figures(ctl: CaptureController, lg: dict[str, np.ndarray]) -> dict[str, float]:
+    """Drive work and energy, peak drive torque, sweep beyond the rock's far side."""
+    deploying = lg["state"] == State.DEPLOY
+    return {
         "drive_work_j": ctl.work_pos,
-        "drive_energy_j": ctl.work_pos / sc.drive.efficiency,
-        "peak_drive_torque_nm": float(np.abs(lg["tau"]).max()) if t.size else 0.0,
-        "sweep_beyond_m": float(np.maximum(lg["sweep_beyond"][states == State.DEPLOY], 0).max())
-        if (states == State.DEPLOY).any()
+        "drive_energy_j": ctl.work_pos / ctl.cfg.drive.efficiency,
+        "peak_drive_torque_nm": float(np.abs(lg["tau"]).max()) if lg["t"].size else 0.0,
+        "sweep_beyond_m": float(np.maximum(lg["sweep_beyond"][deploying], 0).max())
+        if deploying.any()
         else 0.0,
-        "final_rate_rad_s": final_rate,
-        "final_speed_m_s": final_speed,
-        "cage_displacement_m": [float(x) for x in disp],
-        "touch_without_contact": int(np.sum(~lg["contact_ok"])),
+    }
+
+
+def _inputs_of(sc: GrappleScenario, gm: Any) -> dict[str, Any]:
+    """The case's inputs and the rock's mass, for the result row."""
+    return {
         "rock_mass_kg": float(gm.model.body_mass[gm.rock_body]),
         "rock_size_m": sc.rock.diameter,
         "offset_m": sc.rock.offset,
@@ -345,11 +379,4 @@ def run_capture(
         "n_arms": sc.arms.n_arms,
         "n_links": sc.arms.n_links,
         "drive_speed_rad_s": sc.drive.speed,
-        "sim_time_s": sim_time,
-        "wall_time_s": wall,
-        "realtime_factor": sim_time / wall if wall > 0 else math.inf,
     }
-    if return_log:
-        out["log"] = lg
-        out["model"] = gm
-    return out

@@ -193,6 +193,20 @@ class ControllerConfig(StrictModel):
     )
     close_time: float = Field(0.6, ge=0.0, le=10.0, description="closing phase length [s]")
     hold_time: float = Field(0.5, ge=0.0, le=20.0, description="hold (damping) phase [s]")
+    hold_time_max: float = Field(
+        1.5,
+        ge=0.0,
+        le=60.0,
+        description="longest hold [s]: after hold_time the hold goes on until the rock is "
+        "quiet (rate and speed below damp_margin x their tolerances), at most this long",
+    )
+    damp_margin: float = Field(
+        0.5,
+        gt=0.0,
+        le=1.0,
+        description="fraction of rate_tolerance and speed_tolerance that ends the hold early "
+        "[-] (a margin below the success test's tolerances, not a knife edge)",
+    )
     rate_tolerance: float = Field(
         0.3, gt=0.0, le=10.0, description="relative rate counted as damped [rad/s]"
     )
@@ -207,6 +221,15 @@ class ControllerConfig(StrictModel):
         1.0, gt=0.0, le=2.0, description="allowed pull displacement, in rock radii [-]"
     )
     t_max: float = Field(30.0, gt=0.0, le=600.0, description="deployment time limit [s]")
+
+    @model_validator(mode="after")
+    def _check_hold(self) -> ControllerConfig:
+        if self.hold_time_max < self.hold_time:
+            raise ValueError(
+                f"controller.hold_time_max ({self.hold_time_max}) must be >= "
+                f"controller.hold_time ({self.hold_time})"
+            )
+        return self
 
 
 class SimConfig(StrictModel):

@@ -22,13 +22,17 @@ period and averaged over :data:`FORCE_WINDOW_S` (the load the rock bears over 20
 time constants: impact transients shorter than that are filtered). The same average of the
 total normal force is the reported ``peak_contact_force_n``.
 
+The same pad and Hertz contact set MuJoCo's contact stiffness:
+:func:`ejecta.grappler.model.contact_timeconst` matches the soft contact's time to peak
+compression to half the Hertzian impact duration (:func:`hertz_impact`) at the link's arrival
+speed.
+
 Convergence (``tests/grappler/test_grappler_convergence.py``, ``benchmarks/bench_grappler.py
---convergence 40``): a capture is chaotic, so a single trajectory's peak force is not a
-converged quantity at any timestep - moving the rock's initial offset by 0.1 um changes it by
-a median 41 % over 40 paper contacts, halving the step by a median 57 %. No definition tried
-converges per case to 10 % (moving averages of 20-100 ms, moving medians, the largest force
-sustained for 12-40 ms, the first impact's momentum change). What converges is the set: halving
-the step keeps the set median of this peak pressure within 5 % (and of the force within 5 %).
+--convergence 50``): a single trajectory's peak force is not a converged quantity - halving the
+step moves it by a median 56 % over 50 paper contacts (10 % of the cases within 10 %), and
+still by a median 57 % between the half and the quarter step; the median of the paired ratios
+is 0.78 [0.61, 1.01] (bootstrap 95 %). The peak pressure, which the crush test uses (~ F^(1/3)),
+moves by a median 12 % per case, paired median ratio 0.92 [0.87, 1.01], set median -9.6 %.
 """
 
 from __future__ import annotations
@@ -73,6 +77,35 @@ def hertz_contact_area(
     r_star = 1.0 / (1.0 / r_link_m + 1.0 / r_rock_m)
     a = (3.0 * f * r_star / (4.0 * e_star_pa)) ** (1.0 / 3.0)
     return math.pi * a**2
+
+
+def hertz_impact(
+    mass_kg: float, r_link_m: float, r_rock_m: float, e_star_pa: float, speed_m_s: float
+) -> tuple[float, float]:
+    """Duration [s] and largest compression [m] of a Hertzian impact.
+
+    A body of mass ``mass_kg`` meets a rigidly held surface at the normal speed ``speed_m_s``
+    (Johnson 1985, section 11.4): the compression peaks at ``d = (15 m v^2 / (16 E* R*^0.5))
+    ^(2/5)`` after half of the contact duration ``t = 2.87 (m^2 / (R* E*^2 v))^(1/5)``.
+
+    Parameters
+    ----------
+    mass_kg : float
+        Mass of the impacting body [kg] (the rock: a held link is rigid with the bus, whose mass
+        is much larger).
+    r_link_m, r_rock_m : float
+        Radii of curvature of the link surface and of the rock [m].
+    e_star_pa : float
+        Contact modulus E* [Pa] (:func:`effective_modulus`).
+    speed_m_s : float
+        Normal approach speed [m/s] (> 0).
+    """
+    if not speed_m_s > 0.0:
+        raise ValueError(f"speed_m_s must be positive, got {speed_m_s}")
+    r_star = 1.0 / (1.0 / r_link_m + 1.0 / r_rock_m)
+    duration = 2.87 * (mass_kg**2 / (r_star * e_star_pa**2 * speed_m_s)) ** 0.2
+    squeeze = (15.0 * mass_kg * speed_m_s**2 / (16.0 * e_star_pa * math.sqrt(r_star))) ** 0.4
+    return duration, squeeze
 
 
 def windowed_peak(t: np.ndarray, values: np.ndarray, window_s: float = FORCE_WINDOW_S) -> float:

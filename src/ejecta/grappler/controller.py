@@ -26,7 +26,8 @@ outwards senses contact, since all of them are moved by it.
 States: ``APPROACH`` (wait for the rock within the trigger gap; translation and rate matching are
 done upstream by GNC, the residual relative state being this simulation's input), ``DEPLOY``,
 ``CLOSE`` (each joint turns a little further until the low grip torque is reached: a preload so
-friction can damp the rock's spin), ``HOLD`` (rates damp), ``CHECK`` (cage test, see
+friction can damp the rock's spin), ``HOLD`` (rates damp: ``hold_time``, then until the rock
+is quiet with a margin, at most ``hold_time_max``), ``CHECK`` (cage test, see
 :mod:`ejecta.grappler.capture`), then ``CAPTURED`` or ``FAILED``.
 """
 
@@ -34,20 +35,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from enum import IntEnum
 
 import mujoco
 import numpy as np
 
 from ejecta.grappler import kernels
-from ejecta.grappler.drive import (
-    DRIVE,
-    FOLLOW,
-    HOLD,
-    SLIP,
-    _step_kernel,
-)
+from ejecta.grappler.drive import DRIVE, FOLLOW, HOLD, DriveParams, drive_state
 from ejecta.grappler.model import GrapplerModel, drive_gains, stowed_height
 
 if int(mujoco.mjtConstraint.mjCNSTR_EQUALITY) != kernels._EQ:  # pragma: no cover
@@ -66,69 +60,61 @@ class State(IntEnum):
     FAILED = 6
 
 
-@dataclass
-class DeployState:
-    """Per-arm bookkeeping of the link-by-link deployment."""
-
-    active: np.ndarray  # (n_arms,) index of the deploying joint (n_links when done)
-    start: np.ndarray  # (n_arms,) set-point of the active joint when it started
-    ripple_base: np.ndarray  # (n_arms,) set-point of the next joint when the active one started
-    ripple_on: np.ndarray  # (n_arms,) bool: the next joint still counter-rotates
+#: Per-arm bookkeeping of the link-by-link deployment (a named tuple of arrays).
+DeployState = kernels.Deploy
 
 
-@dataclass
 class Log:
-    """Time histories recorded at every control step."""
+    """Time histories recorded at every control step, in preallocated arrays.
 
-    t: list[float] = field(default_factory=list)
-    state: list[int] = field(default_factory=list)
-    force_total: list[float] = field(default_factory=list)
-    force_max: list[float] = field(default_factory=list)
-    tau: list[np.ndarray] = field(default_factory=list)
-    q: list[np.ndarray] = field(default_factory=list)
-    touch: list[np.ndarray] = field(default_factory=list)
-    contact_ok: list[bool] = field(default_factory=list)
-    r_rel: list[np.ndarray] = field(default_factory=list)
-    rate_rel: list[float] = field(default_factory=list)
-    speed_rel: list[float] = field(default_factory=list)
-    sweep_beyond: list[float] = field(default_factory=list)
-    qpos: list[np.ndarray] = field(default_factory=list)
-    qpos_t: list[float] = field(default_factory=list)
-    v_rock: list[np.ndarray] = field(default_factory=list)
+    Rows are filled by :func:`ejecta.grappler.kernels.post_step`; the capacity doubles when it
+    runs out. Full ``qpos`` snapshots are kept every ``record_every`` steps (``qpos``,
+    ``qpos_t``).
+    """
+
+    def __init__(self, n_joints: int, capacity: int = 1024) -> None:
+        self.n = 0
+        self.rows = kernels.log_rows(max(16, int(capacity)), n_joints)
+        self.qpos: list[np.ndarray] = []
+        self.qpos_t: list[float] = []
+
+    def next_row(self) -> int:
+        """Index of the next row, growing the arrays when full."""
+        if self.n == self.rows.t.shape[0]:
+            self.rows = kernels.LogRows(*(np.concatenate([x, np.zeros_like(x)]) for x in self.rows))
+        return self.n
 
     def arrays(self) -> dict[str, np.ndarray]:
-        """The log as numpy arrays (one row per control step)."""
-        return {k: np.asarray(v) for k, v in self.__dict__.items()}
+        """The log as numpy arrays (one row per control step; copies)."""
+        out = {k: v[: self.n].copy() for k, v in self.rows._asdict().items()}
+        out["qpos"] = np.asarray(self.qpos)
+        out["qpos_t"] = np.asarray(self.qpos_t)
+        return out
 
 
 def _deploy_linkwise(ctl: CaptureController, ripple: bool) -> bool:
     """One control step of link-by-link deployment; returns True when every arm is done.
 
     Runs the compiled :func:`ejecta.grappler.kernels.deploy_linkwise` (the same arithmetic as
-    :func:`_deploy_linkwise_py`, the reference kept for the equality test).
+    :func:`_deploy_linkwise_py`, the reference kept for the equality test). The bundles are
+    built once per controller (views of its arrays) and kept on it.
     """
-    na, nl = ctl.shape
-    ds = ctl.deploy
-    return bool(
-        kernels.deploy_linkwise(
-            ctl.touch,
-            ctl.setpoint,
-            ctl.mode,
-            ctl.q,
-            ctl.contact_stop,
-            ctl.target,
-            ds.active,
-            ds.start,
-            ds.ripple_base,
-            ds.ripple_on,
+    cache = getattr(ctl, "_deploy_bundles", None)
+    if cache is None or cache[0] != ripple:
+        na, nl = ctl.shape
+        c = ctl.cfg
+        lk = kernels.Links(ctl.setpoint, ctl.q, ctl.mode, ctl.target, ctl.touch, ctl.contact_stop)
+        p = kernels.DeployParams(
             na,
             nl,
-            float(ctl.cfg.controller.contact_threshold),
-            float(ctl.cfg.arms.q_min),
-            float(ctl.cfg.arms.q_max),
+            float(c.controller.contact_threshold),
+            float(c.arms.q_min),
+            float(c.arms.q_max),
             bool(ripple),
         )
-    )
+        cache = (ripple, lk, p)
+        ctl._deploy_bundles = cache
+    return bool(kernels.deploy_linkwise(cache[1], ctl.deploy, cache[2]))
 
 
 def _deploy_linkwise_py(ctl: CaptureController, ripple: bool) -> bool:
@@ -217,45 +203,12 @@ class CaptureController:
         self.m = gm.model
         self.d = d
         self.shape = gm.shape
-        n = gm.link_geoms.size
-        self.qadr = gm.joint_qpos.ravel()
-        self.dadr = gm.joint_dof.ravel()
-        self.act_ids = gm.drive_act.ravel()
-        self.lock_ids = gm.drive_lock.ravel()
-        self.eq_to_flat = -np.ones(self.m.neq, dtype=np.int64)
-        self.eq_to_flat[self.lock_ids] = np.arange(n)
-        self._lock_buf = np.zeros(n)
-        self._drive_cache: dict = {}
-        self.kp, self.kv = drive_gains(self.cfg)
-        self.touch_adr = gm.touch_adr.ravel()
-        self.setpoint = d.qpos[self.qadr].copy()
-        self.mode = np.full(n, HOLD, dtype=np.int64)
-        self.target = self.setpoint.copy()
-        # Per-joint index table and measurement buffer of the compiled kernels (rows: see
-        # ejecta.grappler.kernels); q, qd, tau, touch are views of the buffer's rows.
-        self._idx = np.ascontiguousarray(
-            np.stack(
-                [
-                    self.qadr,
-                    self.dadr,
-                    self.act_ids,
-                    gm.touch_adr.ravel(),
-                    gm.link_geoms.ravel(),
-                    gm.link_bodies.ravel(),
-                    self.lock_ids,
-                ]
-            ).astype(np.int64)
-        )
-        self._buf = np.zeros((5, n))
-        self.q = self._buf[kernels.BUF_Q]
-        self.q[:] = self.setpoint
-        self.qd = self._buf[kernels.BUF_QD]
-        self.vel = np.zeros(n)
-        self.stall_count = np.zeros(n, dtype=np.int64)
-        self.contact_stop = np.zeros(n, dtype=bool)
-        self.tau = self._buf[kernels.BUF_TAU]
-        self.touch = self._buf[kernels.BUF_TOUCH]
-        self.stall_limit = np.full(n, self.cfg.drive.stall_torque)
+        self.sequence = sequence
+        self.record_every = max(1, int(record_every))
+        self.n_sub = max(1, round(self.cfg.controller.control_dt / self.m.opt.timestep))
+        self.dt = self.n_sub * self.m.opt.timestep
+        self._bind_kernels()
+        self.contact_stop = np.zeros(self.q.size, dtype=bool)
         na = self.shape[0]
         self.deploy = DeployState(
             active=np.full(na, -1, dtype=np.int64),
@@ -264,70 +217,98 @@ class CaptureController:
             ripple_on=np.zeros(na, dtype=bool),
         )
         self.state = State.APPROACH
-        self.sequence = sequence
         self.t_state = 0.0
         self.t_deploy = math.nan
         self.t_hold = math.nan
-        self.work_pos = 0.0
-        self.work_abs = 0.0
-        self.log = Log()
-        self.record_every = max(1, int(record_every))
-        self.n_sub = max(1, round(self.cfg.controller.control_dt / self.m.opt.timestep))
-        self.dt = self.n_sub * self.m.opt.timestep
-        self.link_geom_set = set(int(g) for g in gm.link_geoms.ravel())
-        self._link_geoms_flat = gm.link_geoms.ravel().copy()
-        self._geom_seen = np.zeros(self.m.ngeom, dtype=bool)
-        self._link_bodies_flat = gm.link_bodies.ravel().copy()
+        self._work = np.zeros(2)
+        c = self.cfg.controller
+        periods = (c.t_max + c.close_time + c.hold_time_max + 2.0) / self.dt
+        self.log = Log(self.q.size, capacity=min(int(periods) + 2, 1024))
         self._tick = 0
-        self._r_rel: np.ndarray | None = None
-        self._f6 = np.zeros(6)
-        # Views of the MjData / MjModel buffers the kernels read and write (no copies; these
-        # arrays never move for the life of ``d``).
-        self._views = (d.qpos, d.qvel, d.xpos, d.xmat, d.xipos, d.sensordata, d.actuator_force)
-        self._cmd_views = (d.eq_active, self.m.eq_data, d.ctrl)
-        self._ints = np.array(
-            [gm.bus_body, gm.rock_body, gm.bus_dof, gm.rock_dof, gm.rock_geom], dtype=np.int64
-        )
-        self._pars = np.array(
-            [
-                self.dt,
-                self.cfg.controller.contact_threshold,
-                self.cfg.arms.link_length,
-                gm.rock.z_extent,
-            ]
-        )
-        dr = self.cfg.drive
-        self._drive_pars = (float(dr.speed), float(dr.accel), float(dr.holding_torque))
-        self._r_buf = np.zeros(3)
-        self._scal = np.zeros(8)
-        self.reach = (
-            self.cfg.arms.base_radius
-            + self.cfg.arms.n_links * self.cfg.arms.link_length
-            + gm.rock.max_radius
-        )
+        self._escaped = False
+        self._deploy_bundles: tuple | None = None  # (ripple, Links, DeployParams) when deploying
         self._write_commands()
+
+    def _bind_kernels(self) -> None:
+        """The kernels' bundles: ids, views of the MuJoCo buffers, drive state, constants."""
+        gm, m, d, cfg = self.gm, self.m, self.d, self.cfg
+        n = gm.link_geoms.size
+        self.act_ids = gm.drive_act.ravel()
+        self.eq_to_flat = -np.ones(m.neq, dtype=np.int64)
+        self.eq_to_flat[gm.drive_lock.ravel()] = np.arange(n)
+        flat = [
+            np.ascontiguousarray(a.ravel(), dtype=np.int64)
+            for a in (
+                gm.joint_qpos,
+                gm.joint_dof,
+                gm.drive_act,
+                gm.touch_adr,
+                gm.link_geoms,
+                gm.link_bodies,
+                gm.drive_lock,
+            )
+        ]
+        self._joints = kernels.Joints(*flat, self.eq_to_flat)
+        self._scene = kernels.Scene(
+            gm.bus_body, gm.rock_body, gm.bus_dof, gm.rock_dof, gm.rock_geom
+        )
+        self._views = kernels.Views(
+            d.qpos, d.qvel, d.xpos, d.xmat, d.xipos, d.sensordata, d.actuator_force
+        )
+        self._commands = kernels.Commands(
+            d.eq_active,
+            m.eq_data,
+            d.ctrl,
+            m.actuator_forcerange,
+            m.actuator_gainprm,
+            m.actuator_biasprm,
+        )
+        setpoint = d.qpos[self._joints.qadr].copy()
+        self.drv = drive_state(
+            setpoint,
+            setpoint.copy(),
+            np.zeros(n),
+            np.zeros(n),
+            np.full(n, HOLD, dtype=np.int64),
+            setpoint.copy(),
+            cfg.drive.stall_torque,
+        )
+        self._readings = kernels.Readings(np.zeros(n), np.zeros(n))
+        dr = cfg.drive
+        self._drive_pars = DriveParams(
+            float(dr.speed), float(dr.accel), float(dr.holding_torque), float(self.dt)
+        )
+        self.kp, self.kv = drive_gains(cfg)
+        self._servo = kernels.Servo(float(self.kp), float(self.kv), float(dr.holding_torque))
+        self.reach = cfg.arms.base_radius + cfg.arms.n_links * cfg.arms.link_length
+        self.reach += gm.rock.max_radius
+        self._sensing = kernels.Sensing(
+            float(self.dt),
+            float(cfg.controller.contact_threshold),
+            float(cfg.arms.link_length),
+            float(gm.rock.z_extent),
+            float(self.reach),
+        )
+        self._geom_seen = np.zeros(m.ngeom, dtype=np.bool_)
+
+    # Per-joint arrays of the drive state and readings, by name (views, never copies).
+    setpoint = property(lambda self: self.drv.setpoint)
+    q = property(lambda self: self.drv.q)
+    qd = property(lambda self: self.drv.qdot)
+    tau = property(lambda self: self.drv.tau)
+    mode = property(lambda self: self.drv.mode)
+    target = property(lambda self: self.drv.target)
+    vel = property(lambda self: self.drv.vel)
+    stall_count = property(lambda self: self.drv.stall_count)
+    stall_limit = property(lambda self: self.drv.stall_limit)
+    touch = property(lambda self: self._readings.touch)
+    work_pos = property(lambda self: float(self._work[0]), doc="positive drive work [J]")
+    work_abs = property(lambda self: float(self._work[1]), doc="absolute drive work [J]")
 
     # ---------------------------------------------------------------- measurements
     def _write_commands(self) -> None:
-        """Locks, servo set-points and force limits for the coming period.
-
-        The same writes as :func:`ejecta.grappler.drive.apply_drives` (its force limits and
-        gains are rewritten only when the modes or limits changed).
-        """
-        eq_active, eq_data, ctrl = self._cmd_views
-        kernels.write_commands(eq_active, eq_data, ctrl, self._idx, self.setpoint, self.mode)
-        key = (self.mode.tobytes(), self.stall_limit.tobytes())
-        if self._drive_cache.get("key") == key:
-            return
-        self._drive_cache["key"] = key
-        m, act = self.m, self.act_ids
-        lim = np.where(self.mode == SLIP, self.cfg.drive.holding_torque, self.stall_limit)
-        m.actuator_forcerange[act, 0] = -lim
-        m.actuator_forcerange[act, 1] = lim
-        on = self.mode != HOLD  # a locked joint's motor is off: no servo torque on the lock
-        m.actuator_gainprm[act, 0] = on * self.kp
-        m.actuator_biasprm[act, 1] = on * -self.kp
-        m.actuator_biasprm[act, 2] = on * -self.kv
+        """Locks, servo set-points, force limits and gains for the coming period."""
+        kernels.write_commands(self.drv, self._joints, self._commands, self._servo)
 
     def relative_state(self) -> tuple[np.ndarray, float, float]:
         """Rock centre in the bus frame [m], relative rate [rad/s], relative speed [m/s]."""
@@ -384,7 +365,7 @@ class CaptureController:
             seen = self._geom_seen
             seen[:] = False
             seen[geom.ravel()] = True
-            ok = bool(seen[self._link_geoms_flat[sensing]].all())
+            ok = bool(seen[self._joints.geom[sensing]].all())
         return total, fmax, ok
 
     # ---------------------------------------------------------------- state machine
@@ -447,95 +428,61 @@ class CaptureController:
                 self.stall_limit[:] = self.cfg.drive.stall_torque
                 self.t_hold = d.time
                 self._enter(State.HOLD)
-        elif self.state == State.HOLD and d.time - self.t_state >= c.hold_time:
+        elif self.state == State.HOLD and self._hold_done(d.time - self.t_state):
             self._enter(State.CHECK)
 
-    def step(self) -> None:
-        """One control period: decide, move the drives, integrate, measure, log."""
-        d = self.d
-        if self.sequence:
-            self._sequence_step()
-        # the compiled kernel of ejecta.grappler.drive.step_drives (stall_limit is already a
-        # contiguous per-joint array, so its broadcasting wrapper is skipped)
-        _step_kernel(
-            self.setpoint,
-            self.q,
-            self.qd,
-            self.tau,
-            self.mode,
-            self.target,
-            self.vel,
-            self.stall_count,
-            self._drive_pars[0],
-            self._drive_pars[1],
-            self.stall_limit,
-            self._drive_pars[2],
-            self.dt,
+    def _hold_done(self, held_for: float) -> bool:
+        """The hold ends after ``hold_time`` once the rock is quiet relative to the bus (rate
+        and speed below ``damp_margin`` times the success test's tolerances: a margin, so the
+        test at the end does not sit on a knife edge), and at ``hold_time_max`` in any case."""
+        c = self.cfg.controller
+        if held_for >= c.hold_time_max - 1e-12:
+            return True
+        if held_for < c.hold_time - 1e-12 or self.log.n == 0:
+            return False
+        i = self.log.n - 1
+        rows = self.log.rows
+        return bool(
+            rows.rate_rel[i] < c.damp_margin * c.rate_tolerance
+            and rows.speed_rel[i] < c.damp_margin * c.speed_tolerance
         )
-        self._write_commands()
-        mujoco.mj_step(self.m, d, self.n_sub)
-        self._measure()
-        self._log()
 
-    def _measure(self) -> None:
-        """Joint state, drive torques, touch, drive work, rock forces and relative state.
+    def step(self) -> None:
+        """One control period: decide, move the drives, integrate, measure, log.
 
-        One call of :func:`ejecta.grappler.kernels.post_step` on views of ``MjData`` (the
-        reference numpy forms: :meth:`relative_state`, :meth:`rock_contact_forces`,
+        :func:`ejecta.grappler.kernels.pre_step` (the drives' period and the commands), the
+        physics substeps, then :func:`ejecta.grappler.kernels.post_step` on views of ``MjData``
+        (its numpy references: :meth:`relative_state`, :meth:`rock_contact_forces`,
         :func:`ejecta.grappler.drive.measured_torques`).
         """
         d = self.d
-        qpos, qvel, xpos, xmat, xipos, sens, act_force = self._views
+        if self.sequence:
+            self._sequence_step()
+        kernels.pre_step(self.drv, self._drive_pars, self._joints, self._commands, self._servo)
+        mujoco.mj_step(self.m, d, self.n_sub)
+        lg = self.log
+        row = lg.next_row()
+        rows = lg.rows
+        rows.t[row] = d.time
+        rows.state[row] = int(self.state)
         con = d.contact
-        kernels.post_step(
-            qpos,
-            qvel,
-            xpos,
-            xmat,
-            xipos,
-            sens,
-            act_force,
-            d.efc_type,
-            d.efc_id,
-            d.efc_force,
-            con.geom,
-            con.efc_address,
-            self._idx,
-            self.eq_to_flat,
-            self._ints,
-            self.mode,
-            self._buf,
-            self._r_buf,
-            self._scal,
-            self._geom_seen,
-            self._pars,
-            self.state == State.DEPLOY,
+        cons = kernels.Constraints(d.efc_type, d.efc_id, d.efc_force, con.geom, con.efc_address)
+        self._escaped = bool(
+            kernels.post_step(
+                self.drv,
+                self._readings,
+                self._joints,
+                self._scene,
+                self._views,
+                cons,
+                self._sensing,
+                rows,
+                row,
+                self._work,
+                self._geom_seen,
+            )
         )
-        sc = self._scal
-        self.work_pos += float(sc[kernels.S_WORK_POS])
-        self.work_abs += float(sc[kernels.S_WORK_ABS])
-
-    def _log(self) -> None:
-        d, lg, sc = self.d, self.log, self._scal
-        r_rel = self._r_buf.copy()
-        self._r_rel = r_rel
-        lg.t.append(d.time)
-        lg.state.append(int(self.state))
-        lg.force_total.append(float(sc[kernels.S_FTOT]))
-        lg.force_max.append(float(sc[kernels.S_FMAX]))
-        snap = self._buf.copy()  # one copy; the logged rows are views of it
-        lg.tau.append(snap[kernels.BUF_TAU])
-        lg.q.append(snap[kernels.BUF_Q])
-        lg.touch.append(snap[kernels.BUF_TOUCH])
-        lg.contact_ok.append(bool(sc[kernels.S_OK]))
-        lg.r_rel.append(r_rel)
-        lg.rate_rel.append(float(sc[kernels.S_RATE]))
-        lg.speed_rel.append(float(sc[kernels.S_SPEED]))
-        rd = self.gm.rock_dof
-        lg.v_rock.append(self._views[1][rd : rd + 3].copy())
-        # How far the arms reach beyond the rock's far side along the approach axis [m]
-        # (only of interest while deploying; NaN otherwise).
-        lg.sweep_beyond.append(float(sc[kernels.S_SWEEP]))
+        lg.n = row + 1
         if self._tick % self.record_every == 0:
             lg.qpos.append(d.qpos.copy())
             lg.qpos_t.append(d.time)
@@ -543,5 +490,7 @@ class CaptureController:
 
     def escaped(self) -> bool:
         """True when the rock is beyond the arms' reach (or behind the bus face)."""
-        r_rel = self._r_rel if self._r_rel is not None else self.relative_state()[0]
-        return bool(math.sqrt(float(r_rel @ r_rel)) > 1.2 * self.reach or r_rel[2] < -0.01)
+        if self.log.n == 0:
+            r_rel = self.relative_state()[0]
+            return bool(math.sqrt(float(r_rel @ r_rel)) > 1.2 * self.reach or r_rel[2] < -0.01)
+        return self._escaped

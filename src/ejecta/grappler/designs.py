@@ -26,17 +26,42 @@ Grappler mass (for the envelope metadata and the design search): links, one worm
 joint of ``max(0.3 g, 2.5 g x (stall / 0.03 N m)^0.75)`` (an assumption: micro gear motors'
 mass grows about as torque^0.75 and bottoms out near 0.3 g), and the arm-base ring
 ``10 g x (R / 4 cm)^2``.
+
+Stowage and face constraint (:mod:`ejecta.grappler.stowage`, :meth:`Design.stowage`): for
+launch and cruise every member folds its arms ahead of the face (the most compact fold within
+the joint travel, checked collision-free on the MuJoCo model) and opens them to the capture
+pose (all joints 0) at drive speed. Limits: footprint radius <= 0.05 m (the 10 cm face),
+stowed height <= 0.10 m (one 1U slot ahead of the bus), grappler mass <= 25 % of the mission's
+1.0 kg daughter bus (0.25 kg), deploy time <= 10 s (1/30 of the 300 s terminal phase).
+Measured (``tests/grappler/test_grappler_stowage.py``):
+
+====  =====  ===========  ==========  ========  ========  ==================================
+name  scale  footprint    height      mass      deploy    fits
+====  =====  ===========  ==========  ========  ========  ==================================
+xs    0.095  18.3 mm      1.6 mm      11.0 g    0 s       yes (stows flat)
+s     0.188  36.2 mm      2.1 mm      12.3 g    0 s       yes (stows flat)
+m     0.375  49.8 mm      13.5 mm     21.7 g    0.38 s    yes
+l     0.75   49.5 mm      31.8 mm     119.5 g   3.39 s    yes
+xl    1.0    49.7 mm      59.6 mm     280.0 g   4.52 s    no: mass 0.280 kg > 0.25 kg; flies
+                                                          only on a bus of >= 1.12 kg
+====  =====  ===========  ==========  ========  ========  ==================================
+
+The capture-relevant parameters of the members are unchanged by the stowage: the capture
+simulation starts from the open pose.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ejecta.grappler.config import GrappleScenario
+
+if TYPE_CHECKING:
+    from ejecta.grappler.stowage import StowageReport
 
 #: The reference (issue-8) design at scale 1, as dotted scenario overrides.
 REFERENCE: dict[str, float | int] = {
@@ -96,6 +121,24 @@ class Design:
     def mass_kg(self) -> float:
         """Grappler mass [kg] (module docstring's mass model)."""
         return design_mass(self.overrides())
+
+    def stowage(self, *, bus_mass_kg: float | None = None) -> StowageReport:
+        """Stowed footprint, height, deploy time, mass and the face limits of this member.
+
+        Parameters
+        ----------
+        bus_mass_kg : float, optional
+            Bus the member flies on [kg] (default the mission's 1 kg daughter,
+            :data:`ejecta.grappler.stowage.BUS_MASS_KG`).
+
+        Returns
+        -------
+        StowageReport
+            See :func:`ejecta.grappler.stowage.stowage_report`.
+        """
+        from ejecta.grappler.stowage import BUS_MASS_KG, stowage_report
+
+        return stowage_report(self, bus_mass_kg=BUS_MASS_KG if bus_mass_kg is None else bus_mass_kg)
 
     def as_dict(self) -> dict[str, Any]:
         """Name, scale, range, mass and parameters (for metadata)."""

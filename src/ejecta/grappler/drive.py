@@ -31,6 +31,8 @@ All functions act on flat arrays (one entry per joint) so the controller vectori
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import mujoco
 import numba
 import numpy as np
@@ -72,139 +74,125 @@ def lock_torques(d: mujoco.MjData, eq_to_flat: np.ndarray, out: np.ndarray) -> n
     return out
 
 
-def step_drives(
+class DriveState(NamedTuple):
+    """Per-joint drive state, flat arrays (one entry per joint, arm-major), updated in place.
+
+    Attributes
+    ----------
+    setpoint : set-point, the lock angle when held [rad].
+    q, qdot : measured angle [rad] and rate [rad/s].
+    tau : drive torque [N m] (lock force when held, servo force otherwise).
+    mode : HOLD, DRIVE, FOLLOW or SLIP (int).
+    target : angle each DRIVE joint moves towards [rad].
+    vel : current set-point speed of each DRIVE joint [rad/s].
+    stall_count : consecutive periods each motor-on joint has spent at its stall limit (int).
+    stall_limit : servo force limit of motor-on joints [N m] (the closing phase sets the grip
+        torque).
+    """
+
+    setpoint: np.ndarray
+    q: np.ndarray
+    qdot: np.ndarray
+    tau: np.ndarray
+    mode: np.ndarray
+    target: np.ndarray
+    vel: np.ndarray
+    stall_count: np.ndarray
+    stall_limit: np.ndarray
+
+
+class DriveParams(NamedTuple):
+    """Drive constants: speed [rad/s], spin-up/braking rate [rad/s^2], self-locking limit
+    [N m] and control period [s]."""
+
+    speed: float
+    accel: float
+    holding_torque: float
+    dt: float
+
+
+def drive_state(
     setpoint: np.ndarray,
     q: np.ndarray,
     qdot: np.ndarray,
     tau: np.ndarray,
     mode: np.ndarray,
     target: np.ndarray,
-    vel: np.ndarray,
-    stall_count: np.ndarray,
-    speed: float,
-    accel: float,
-    stall_torque: float | np.ndarray,
-    holding_torque: float,
-    dt: float,
-) -> None:
-    """Advance the worm drives' modes and set-points by one control period (in place).
-
-    Parameters
-    ----------
-    setpoint, q, qdot, tau : (n,) arrays
-        Set-points (lock angle when held) [rad], measured angles [rad] and rates [rad/s],
-        drive torques [N m].
-    mode : (n,) int array
-        HOLD, DRIVE, FOLLOW or SLIP.
-    target : (n,) array
-        Angle each DRIVE joint moves towards [rad].
-    vel : (n,) array
-        Current set-point speed of each DRIVE joint [rad/s].
-    stall_count : (n,) int array
-        Consecutive periods each motor-on joint has spent at its stall limit.
-    speed, accel : float
-        Drive speed [rad/s] and spin-up/braking rate [rad/s^2].
-    stall_torque : float or (n,) array
-        Servo force limit of motor-on joints [N m] (the closing phase passes the grip torque).
-    holding_torque : float
-        Self-locking limit [N m].
-    dt : float
-        Control period [s].
-
-    Notes
-    -----
-    A numba kernel doing per joint exactly the arithmetic of :func:`step_drives_numpy` (the
-    joints are independent), ~50x faster per call (issue 14: the controller's cost).
-    """
-    stall = np.ascontiguousarray(np.broadcast_to(np.asarray(stall_torque, float), q.shape))
-    _step_kernel(
-        setpoint,
-        q,
-        qdot,
-        tau,
-        mode,
-        target,
-        vel,
-        stall_count,
-        float(speed),
-        float(accel),
-        stall,
-        float(holding_torque),
-        float(dt),
+    stall_limit: float | np.ndarray,
+) -> DriveState:
+    """A :class:`DriveState` over the given arrays (views kept), zero speeds and stall counts;
+    ``stall_limit`` may be a scalar (broadcast to a new per-joint array)."""
+    n = q.shape[0]
+    limit = np.ascontiguousarray(np.broadcast_to(np.asarray(stall_limit, float), (n,))).copy()
+    return DriveState(
+        setpoint, q, qdot, tau, mode, target, np.zeros(n), np.zeros(n, dtype=np.int64), limit
     )
 
 
+def step_drives(state: DriveState, params: DriveParams) -> None:
+    """Advance the worm drives' modes and set-points by one control period (in place).
+
+    A numba kernel doing per joint exactly the arithmetic of :func:`step_drives_numpy` (the
+    joints are independent), ~50x faster per call (issue 14: the controller's cost).
+
+    Parameters
+    ----------
+    state : DriveState
+        Set-points, measurements, modes, targets, speeds, stall counters and limits.
+    params : DriveParams
+        Drive speed and spin-up rate, self-locking limit, control period.
+    """
+    _step_kernel(state, DriveParams(*(float(x) for x in params)))
+
+
 @numba.njit(cache=True)
-def _step_kernel(
-    setpoint: np.ndarray,
-    q: np.ndarray,
-    qdot: np.ndarray,
-    tau: np.ndarray,
-    mode: np.ndarray,
-    target: np.ndarray,
-    vel: np.ndarray,
-    stall_count: np.ndarray,
-    speed: float,
-    accel: float,
-    stall: np.ndarray,
-    holding: float,
-    dt: float,
-) -> None:  # pragma: no cover - compiled
-    for i in range(q.shape[0]):
-        m = mode[i]
+def _step_kernel(s: DriveState, p: DriveParams) -> None:  # pragma: no cover - compiled
+    speed, accel, holding, dt = p.speed, p.accel, p.holding_torque, p.dt
+    for i in range(s.q.shape[0]):
+        m = s.mode[i]
         motor_on = m == DRIVE or m == FOLLOW
         if m == DRIVE:
-            direction = np.sign(target[i] - setpoint[i])
+            direction = np.sign(s.target[i] - s.setpoint[i])
         else:
-            direction = np.sign(setpoint[i] - q[i])
-        at_limit = (abs(tau[i]) >= 0.98 * stall[i]) and (qdot[i] * direction < 0.2 * speed)
-        at_limit = at_limit or (motor_on and (qdot[i] * direction < -0.2 * speed))
+            direction = np.sign(s.setpoint[i] - s.q[i])
+        at_limit = (abs(s.tau[i]) >= 0.98 * s.stall_limit[i]) and (
+            s.qdot[i] * direction < 0.2 * speed
+        )
+        at_limit = at_limit or (motor_on and (s.qdot[i] * direction < -0.2 * speed))
         if motor_on and at_limit:
-            stall_count[i] = stall_count[i] + 1
+            s.stall_count[i] = s.stall_count[i] + 1
         else:
-            stall_count[i] = 0
-        if motor_on and stall_count[i] >= STALL_STEPS:
-            setpoint[i] = q[i]
+            s.stall_count[i] = 0
+        if motor_on and s.stall_count[i] >= STALL_STEPS:
+            s.setpoint[i] = s.q[i]
             m = HOLD
-        slip = m == HOLD and abs(tau[i]) > holding
+        slip = m == HOLD and abs(s.tau[i]) > holding
         if slip:
             m = SLIP
-        if m == SLIP and not slip and abs(tau[i]) < 0.9 * holding:
-            setpoint[i] = q[i]
+        if m == SLIP and not slip and abs(s.tau[i]) < 0.9 * holding:
+            s.setpoint[i] = s.q[i]
             m = HOLD
         if m == SLIP:
-            setpoint[i] = q[i]
+            s.setpoint[i] = s.q[i]
         if m == DRIVE:
-            delta = target[i] - setpoint[i]
-            v = min(vel[i] + accel * dt, speed)
+            delta = s.target[i] - s.setpoint[i]
+            v = min(s.vel[i] + accel * dt, speed)
             v = min(v, np.sqrt(2.0 * accel * abs(delta)) + accel * dt)
-            vel[i] = v
-            setpoint[i] += min(max(delta, -v * dt), v * dt)
+            s.vel[i] = v
+            s.setpoint[i] += min(max(delta, -v * dt), v * dt)
             if abs(delta) <= v * dt:
                 m = HOLD
-                setpoint[i] = q[i]
-        mode[i] = m
+                s.setpoint[i] = s.q[i]
+        s.mode[i] = m
         if m != DRIVE:
-            vel[i] = 0.0
+            s.vel[i] = 0.0
 
 
-def step_drives_numpy(
-    setpoint: np.ndarray,
-    q: np.ndarray,
-    qdot: np.ndarray,
-    tau: np.ndarray,
-    mode: np.ndarray,
-    target: np.ndarray,
-    vel: np.ndarray,
-    stall_count: np.ndarray,
-    speed: float,
-    accel: float,
-    stall_torque: float | np.ndarray,
-    holding_torque: float,
-    dt: float,
-) -> None:
+def step_drives_numpy(state: DriveState, params: DriveParams) -> None:
     """Reference (numpy) implementation of :func:`step_drives` (same parameters), kept as the
     oracle of the equality test of the compiled kernel."""
+    setpoint, q, qdot, tau, mode, target, vel, stall_count, stall_torque = state
+    speed, accel, holding_torque, dt = params
     if not mode.any():  # every joint held (HOLD == 0): only the self-locking limit can act
         if not (np.abs(tau) > holding_torque).any():
             stall_count[:] = 0

@@ -98,6 +98,28 @@ def envelope_cases(cfg: EnvelopeConfig, root_seed: int) -> list[dict[str, Any]]:
     return cases
 
 
+def _rock_inputs(case: dict[str, Any]) -> dict[str, Any]:
+    """The :func:`run_capture` keywords of a case's rock state."""
+    return {
+        "rock_size": case["diameter_m"],
+        "offset": case["offset_m"],
+        "spin": case["spin_rad_s"],
+        "rel_speed": case["rel_speed_m_s"],
+        "seed": case["seed"],
+    }
+
+
+def _result_row(
+    case: dict[str, Any], res: dict[str, Any], columns: tuple[str, ...]
+) -> dict[str, Any]:
+    """The case's inputs and the result's ``columns`` (None stored as NaN)."""
+    row = dict(case)
+    for k in columns:
+        v = res[k]
+        row[k] = np.nan if v is None else v
+    return row
+
+
 def run_case(base: dict[str, Any], case: dict[str, Any]) -> dict[str, Any]:
     """Run one sweep case (picklable: what the dask workers execute)."""
     from ejecta.config import validate_config
@@ -107,12 +129,8 @@ def run_case(base: dict[str, Any], case: dict[str, Any]) -> dict[str, Any]:
     try:
         res = run_capture(
             sc,
-            rock_size=case["diameter_m"],
-            offset=case["offset_m"],
-            spin=case["spin_rad_s"],
-            rel_speed=case["rel_speed_m_s"],
-            seed=case["seed"],
             strategy=case["strategy"],
+            **_rock_inputs(case),
             **{
                 "arms.n_arms": case["n_arms"],
                 "arms.n_links": case["n_links"],
@@ -123,11 +141,7 @@ def run_case(base: dict[str, Any], case: dict[str, Any]) -> dict[str, Any]:
         )
     except ValueError as err:  # a design the builder rejects (geometry): record, do not crash
         return {**case, "captured": False, "reason": f"invalid: {err}"}
-    row = dict(case)
-    for k in SUMMARY_COLUMNS:
-        v = res[k]
-        row[k] = np.nan if v is None else v
-    return row
+    return _result_row(case, res, SUMMARY_COLUMNS)
 
 
 def sweep(
@@ -504,22 +518,14 @@ FAMILY_COLUMNS = (
 def run_family_case(case: dict[str, Any]) -> dict[str, Any]:
     """One family-envelope case (picklable; what the dask workers execute)."""
     res = run_capture(
-        rock_size=case["diameter_m"],
-        offset=case["offset_m"],
-        spin=case["spin_rad_s"],
-        rel_speed=case["rel_speed_m_s"],
-        seed=case["seed"],
         design=case["design"],
+        **_rock_inputs(case),
         **{
             "rock.spin_tilt": float(np.radians(case["misalign_deg"])),
             "rock.offset_azimuth": case["azimuth_rad"],
         },
     )
-    row = dict(case)
-    for k in FAMILY_COLUMNS:
-        v = res[k]
-        row[k] = np.nan if v is None else v
-    return row
+    return _result_row(case, res, FAMILY_COLUMNS)
 
 
 def run_cases(

@@ -5,12 +5,22 @@ Written as numpy on ``MjData`` views it cost ~250 us of Python per period - as m
 physics of the period itself. These numba kernels do the same arithmetic on the same arrays
 (views of ``MjData`` buffers, no copies):
 
+* :func:`pre_step` - before ``mj_step``: the worm drives' period
+  (:func:`ejecta.grappler.drive.step_drives`), then joint locks, lock angles, servo set-points,
+  force limits and gains;
 * :func:`post_step` - after ``mj_step``: joint angles and rates, drive torques (lock force of a
   held joint, servo force otherwise), touch readings, drive work, the normal contact forces on
   the rock with the touch/contact consistency check, the rock's state relative to the bus and,
-  while deploying, how far the arm tips reach beyond the rock's far side;
-* :func:`write_commands` - before ``mj_step``: joint locks, lock angles and servo set-points;
+  while deploying, how far the arm tips reach beyond the rock's far side, written to one row
+  of a preallocated log; it also answers whether the rock has escaped;
+* :func:`write_commands` - the writes of :func:`pre_step` alone (at the start);
 * :func:`deploy_linkwise` - one period of the link-by-link (ripple / sequential) deployment.
+
+Arguments are named-tuple bundles (numba passes them like plain tuples; the house pattern of
+:mod:`ejecta.core.integrator_args`): :class:`Joints` and :class:`Scene` ids, :class:`Views` and
+:class:`Commands` of the MuJoCo buffers, :class:`Constraints` of the step, the drive state
+(:class:`ejecta.grappler.drive.DriveState`), constants (:class:`Servo`, :class:`Sensing`,
+:class:`DeployParams`) and outputs (:class:`Readings`, :class:`LogRows`).
 
 Each reproduces a numpy reference kept beside it (:meth:`CaptureController.relative_state`,
 :meth:`CaptureController.rock_contact_forces`, :func:`ejecta.grappler.drive.measured_torques`);
@@ -20,116 +30,313 @@ Each reproduces a numpy reference kept beside it (:meth:`CaptureController.relat
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba
 import numpy as np
 
-from ejecta.grappler.drive import DRIVE, FOLLOW, HOLD
+from ejecta.grappler.drive import (
+    DRIVE,
+    FOLLOW,
+    HOLD,
+    SLIP,
+    DriveParams,
+    DriveState,
+    _step_kernel,
+)
 
-#: Rows of the controller's per-joint index table (``idx``) and float buffer (``buf``).
-IDX_QADR, IDX_DADR, IDX_ACT, IDX_TOUCH, IDX_GEOM, IDX_BODY, IDX_LOCK = range(7)
-BUF_Q, BUF_QD, BUF_TAU, BUF_TOUCH, BUF_LOCK = range(5)
 #: Entries of the scalar output of :func:`post_step`.
 S_WORK_POS, S_WORK_ABS, S_FTOT, S_FMAX, S_OK, S_RATE, S_SPEED, S_SWEEP = range(8)
 
 _EQ = 0  # mjCNSTR_EQUALITY (checked against mujoco at import in controller.py)
 
 
-@numba.njit(cache=True)
-def post_step(
-    qpos: np.ndarray,
-    qvel: np.ndarray,
-    xpos: np.ndarray,
-    xmat: np.ndarray,
-    xipos: np.ndarray,
-    sensordata: np.ndarray,
-    actuator_force: np.ndarray,
-    efc_type: np.ndarray,
-    efc_id: np.ndarray,
-    efc_force: np.ndarray,
-    con_geom: np.ndarray,
-    con_efc: np.ndarray,
-    idx: np.ndarray,
-    eq_to_flat: np.ndarray,
-    ints: np.ndarray,
-    mode: np.ndarray,
-    buf: np.ndarray,
-    r_rel: np.ndarray,
-    scal: np.ndarray,
-    geom_seen: np.ndarray,
-    pars: np.ndarray,
-    deploying: bool,
-) -> None:  # pragma: no cover - compiled
-    """Measurements after one control period (see the module docstring), in place.
+class Joints(NamedTuple):
+    """Per-joint MuJoCo addresses (int64 arrays, one entry per joint, arm-major).
 
-    ``ints`` = (bus body, rock body, bus dof, rock dof, rock geom); ``pars`` = (control period
-    [s], contact threshold [N], link length [m], rock half-extent along the axis [m]).
+    Attributes
+    ----------
+    qadr, dadr : qpos and dof addresses.  act : actuator (servo) ids.  touch : sensordata
+    addresses of the touch sensors.  geom, body : link geom and body ids.  lock : equality
+    (joint lock) ids.  eq_to_flat : (neq,) flat joint index of each equality id (-1: none).
     """
-    n = idx.shape[1]
-    bus, rock, bdof, rdof, rgeom = ints[0], ints[1], ints[2], ints[3], ints[4]
-    dt, thr, length, z_ext = pars[0], pars[1], pars[2], pars[3]
-    # joint state and touch
+
+    qadr: np.ndarray
+    dadr: np.ndarray
+    act: np.ndarray
+    touch: np.ndarray
+    geom: np.ndarray
+    body: np.ndarray
+    lock: np.ndarray
+    eq_to_flat: np.ndarray
+
+
+class Scene(NamedTuple):
+    """Bus and rock ids: bodies, first dofs, the rock's geom."""
+
+    bus: int
+    rock: int
+    bus_dof: int
+    rock_dof: int
+    rock_geom: int
+
+
+class Views(NamedTuple):
+    """``MjData`` buffers the measurements read after the step (views: they never move)."""
+
+    qpos: np.ndarray
+    qvel: np.ndarray
+    xpos: np.ndarray
+    xmat: np.ndarray
+    xipos: np.ndarray
+    sensordata: np.ndarray
+    actuator_force: np.ndarray
+
+
+class Commands(NamedTuple):
+    """``MjData`` / ``MjModel`` buffers written before the step (views): eq_active, eq_data
+    (lock angles), ctrl (servo set-points), forcerange, gainprm, biasprm (servo limits, gains).
+    """
+
+    eq_active: np.ndarray
+    eq_data: np.ndarray
+    ctrl: np.ndarray
+    forcerange: np.ndarray
+    gainprm: np.ndarray
+    biasprm: np.ndarray
+
+
+class Constraints(NamedTuple):
+    """This step's constraint rows (type, id, force) and contacts (geom pairs, first row)."""
+
+    efc_type: np.ndarray
+    efc_id: np.ndarray
+    efc_force: np.ndarray
+    con_geom: np.ndarray
+    con_efc: np.ndarray
+
+
+class Servo(NamedTuple):
+    """Servo gains kp [N m/rad], kv [N m s/rad] and the self-locking limit [N m] (SLIP's
+    force limit)."""
+
+    kp: float
+    kv: float
+    holding_torque: float
+
+
+class Sensing(NamedTuple):
+    """Constants of the measurements: control period [s], contact threshold [N], link length
+    [m], rock half-extent along the axis [m], escape radius [m]."""
+
+    dt: float
+    threshold: float
+    link_length: float
+    z_extent: float
+    reach: float
+
+
+class Readings(NamedTuple):
+    """Per-joint measurement buffers beside the drive state: touch [N], lock torque [N m]."""
+
+    touch: np.ndarray
+    lock: np.ndarray
+
+
+class LogRows(NamedTuple):
+    """Preallocated per-period log (row ``i`` for control period ``i``)."""
+
+    t: np.ndarray
+    state: np.ndarray
+    force_total: np.ndarray
+    force_max: np.ndarray
+    tau: np.ndarray
+    q: np.ndarray
+    touch: np.ndarray
+    contact_ok: np.ndarray
+    r_rel: np.ndarray
+    rate_rel: np.ndarray
+    speed_rel: np.ndarray
+    sweep_beyond: np.ndarray
+    v_rock: np.ndarray
+
+
+def log_rows(n_rows: int, n_joints: int) -> LogRows:
+    """Empty :class:`LogRows` for ``n_rows`` periods of ``n_joints`` joints."""
+    f = np.zeros
+    return LogRows(
+        f(n_rows),
+        f(n_rows, dtype=np.int64),
+        f(n_rows),
+        f(n_rows),
+        f((n_rows, n_joints)),
+        f((n_rows, n_joints)),
+        f((n_rows, n_joints)),
+        f(n_rows, dtype=np.bool_),
+        f((n_rows, 3)),
+        f(n_rows),
+        f(n_rows),
+        f(n_rows),
+        f((n_rows, 3)),
+    )
+
+
+class Deploy(NamedTuple):
+    """Per-arm bookkeeping of the link-by-link deployment.
+
+    Attributes
+    ----------
+    active : (n_arms,) index of the deploying joint (n_links when done).
+    start : (n_arms,) set-point of the active joint when it started.
+    ripple_base : (n_arms,) set-point of the next joint when the active one started.
+    ripple_on : (n_arms,) bool: the next joint still counter-rotates.
+    """
+
+    active: np.ndarray
+    start: np.ndarray
+    ripple_base: np.ndarray
+    ripple_on: np.ndarray
+
+
+class Links(NamedTuple):
+    """What a deployment step reads and writes per joint: set-points [rad], angles [rad],
+    modes, targets [rad], touch readings [N], stopped-on-contact flags."""
+
+    setpoint: np.ndarray
+    q: np.ndarray
+    mode: np.ndarray
+    target: np.ndarray
+    touch: np.ndarray
+    contact_stop: np.ndarray
+
+
+class DeployParams(NamedTuple):
+    """Arms, links per arm, contact threshold [N], joint limits [rad], ripple on/off."""
+
+    n_arms: int
+    n_links: int
+    threshold: float
+    q_min: float
+    q_max: float
+    ripple: bool
+
+
+@numba.njit(cache=True)
+def write_commands(
+    drv: DriveState, js: Joints, v: Commands, servo: Servo
+) -> None:  # pragma: no cover
+    """Joint locks (held joints), lock angles, servo set-points, force limits and gains."""
+    for j in range(drv.setpoint.shape[0]):
+        e = js.lock[j]
+        a = js.act[j]
+        held = drv.mode[j] == HOLD
+        v.eq_active[e] = held
+        v.eq_data[e, 0] = drv.setpoint[j]
+        v.ctrl[a] = drv.setpoint[j]
+        lim = servo.holding_torque if drv.mode[j] == SLIP else drv.stall_limit[j]
+        v.forcerange[a, 0] = -lim
+        v.forcerange[a, 1] = lim
+        on = 0.0 if held else 1.0  # a locked joint's motor is off: no servo torque on the lock
+        v.gainprm[a, 0] = on * servo.kp
+        v.biasprm[a, 1] = on * -servo.kp
+        v.biasprm[a, 2] = on * -servo.kv
+
+
+@numba.njit(cache=True)
+def pre_step(
+    drv: DriveState, dp: DriveParams, js: Joints, v: Commands, servo: Servo
+) -> None:  # pragma: no cover - compiled
+    """Before ``mj_step``: advance the drives (:func:`ejecta.grappler.drive.step_drives`),
+    then :func:`write_commands`."""
+    _step_kernel(drv, dp)
+    write_commands(drv, js, v, servo)
+
+
+@numba.njit(cache=True)
+def _joint_readings(
+    drv: DriveState, rd: Readings, js: Joints, v: Views, c: Constraints, dt: float
+) -> tuple[float, float]:  # pragma: no cover - compiled
+    """Joint angles, rates, touch, drive torques (lock force when held, servo otherwise);
+    returns the drive work of the period (positive part, absolute) [J]."""
+    n = drv.q.shape[0]
     for j in range(n):
-        buf[BUF_Q, j] = qpos[idx[IDX_QADR, j]]
-        buf[BUF_QD, j] = qvel[idx[IDX_DADR, j]]
-        buf[BUF_TOUCH, j] = sensordata[idx[IDX_TOUCH, j]]
-        buf[BUF_LOCK, j] = 0.0
-    # lock torques (constraint force of each active joint lock)
-    for i in range(efc_type.shape[0]):
-        if efc_type[i] == _EQ:
-            f = eq_to_flat[efc_id[i]]
+        drv.q[j] = v.qpos[js.qadr[j]]
+        drv.qdot[j] = v.qvel[js.dadr[j]]
+        rd.touch[j] = v.sensordata[js.touch[j]]
+        rd.lock[j] = 0.0
+    for i in range(c.efc_type.shape[0]):  # constraint force of each active joint lock
+        if c.efc_type[i] == _EQ:
+            f = js.eq_to_flat[c.efc_id[i]]
             if f >= 0:
-                buf[BUF_LOCK, f] = efc_force[i]
+                rd.lock[f] = c.efc_force[i]
     wp = 0.0
     wa = 0.0
     for j in range(n):
-        if mode[j] == HOLD:
-            buf[BUF_TAU, j] = buf[BUF_LOCK, j]
+        if drv.mode[j] == HOLD:
+            drv.tau[j] = rd.lock[j]
         else:
-            buf[BUF_TAU, j] = actuator_force[idx[IDX_ACT, j]]
-        p = buf[BUF_TAU, j] * buf[BUF_QD, j]
+            drv.tau[j] = v.actuator_force[js.act[j]]
+        p = drv.tau[j] * drv.qdot[j]
         if p > 0.0:
             wp += p
         wa += abs(p)
-    scal[S_WORK_POS] = wp * dt
-    scal[S_WORK_ABS] = wa * dt
-    # normal contact forces on the rock (first row of an elliptic contact is its normal force)
-    ncon = con_geom.shape[0]
+    return wp * dt, wa * dt
+
+
+@numba.njit(cache=True)
+def _rock_forces(c: Constraints, rock_geom: int) -> tuple[float, float]:  # pragma: no cover
+    """Total and largest normal contact force on the rock [N] (the first row of an elliptic
+    contact is its normal force)."""
     total = 0.0
     fmax = 0.0
-    for c in range(ncon):
-        if con_geom[c, 0] == rgeom or con_geom[c, 1] == rgeom:
-            a = con_efc[c]
+    for k in range(c.con_geom.shape[0]):
+        if c.con_geom[k, 0] == rock_geom or c.con_geom[k, 1] == rock_geom:
+            a = c.con_efc[k]
             if a >= 0:
-                fn = abs(efc_force[a])
+                fn = abs(c.efc_force[a])
                 total += fn
                 if fn > fmax:
                     fmax = fn
-    scal[S_FTOT] = total
-    scal[S_FMAX] = fmax
-    # touch without a listed contact on that link?
+    return total, fmax
+
+
+@numba.njit(cache=True)
+def _touch_consistent(
+    rd: Readings, js: Joints, c: Constraints, thr: float, geom_seen: np.ndarray
+) -> bool:  # pragma: no cover - compiled
+    """False if a link's touch reads above ``thr`` while MuJoCo lists no contact of it."""
+    n = rd.touch.shape[0]
     any_sensing = False
     for j in range(n):
-        if buf[BUF_TOUCH, j] > thr:
+        if rd.touch[j] > thr:
             any_sensing = True
             break
-    ok = True
-    if any_sensing:
-        if ncon == 0:
-            ok = False
-        else:
-            geom_seen[:] = False
-            for c in range(ncon):
-                geom_seen[con_geom[c, 0]] = True
-                geom_seen[con_geom[c, 1]] = True
-            for j in range(n):
-                if buf[BUF_TOUCH, j] > thr and not geom_seen[idx[IDX_GEOM, j]]:
-                    ok = False
-    scal[S_OK] = 1.0 if ok else 0.0
-    # rock relative to the bus: position in the bus frame, relative rate and speed
-    dx0 = xipos[rock, 0] - xpos[bus, 0]
-    dx1 = xipos[rock, 1] - xpos[bus, 1]
-    dx2 = xipos[rock, 2] - xpos[bus, 2]
+    if not any_sensing:
+        return True
+    ncon = c.con_geom.shape[0]
+    if ncon == 0:
+        return False
+    geom_seen[:] = False
+    for k in range(ncon):
+        geom_seen[c.con_geom[k, 0]] = True
+        geom_seen[c.con_geom[k, 1]] = True
+    for j in range(n):
+        if rd.touch[j] > thr and not geom_seen[js.geom[j]]:
+            return False
+    return True
+
+
+@numba.njit(cache=True)
+def _relative_state(
+    v: Views, sc: Scene, r_rel: np.ndarray
+) -> tuple[float, float]:  # pragma: no cover - compiled
+    """Rock centre in the bus frame (into ``r_rel``) [m]; relative rate [rad/s] and speed
+    [m/s] (free-joint linear velocity is the body origin's, in world axes)."""
+    bus, rock, bdof, rdof = sc.bus, sc.rock, sc.bus_dof, sc.rock_dof
+    xmat, qvel = v.xmat, v.qvel
+    dx0 = v.xipos[rock, 0] - v.xpos[bus, 0]
+    dx1 = v.xipos[rock, 1] - v.xpos[bus, 1]
+    dx2 = v.xipos[rock, 2] - v.xpos[bus, 2]
     for k in range(3):  # r_bus.T @ dx
         r_rel[k] = xmat[bus, k] * dx0 + xmat[bus, 3 + k] * dx1 + xmat[bus, 6 + k] * dx2
     wb = np.empty(3)
@@ -154,100 +361,115 @@ def post_step(
     d0 = wr[0] - wb[0]
     d1 = wr[1] - wb[1]
     d2 = wr[2] - wb[2]
-    scal[S_RATE] = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-    scal[S_SPEED] = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
-    # arm tips beyond the rock's far side (deployment only)
-    if deploying:
-        best = -np.inf
-        for j in range(n):
-            b = idx[IDX_BODY, j]
-            tip = 0.0
-            for k in range(3):
-                e = xpos[b, k] + length * xmat[b, 3 * k] - xpos[bus, k]
-                tip += e * xmat[bus, 3 * k + 2]
-            if tip > best:
-                best = tip
-        scal[S_SWEEP] = best - (r_rel[2] + z_ext)
-    else:
-        scal[S_SWEEP] = np.nan
+    return math.sqrt(d0 * d0 + d1 * d1 + d2 * d2), math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
 
 
 @numba.njit(cache=True)
-def write_commands(
-    eq_active: np.ndarray,
-    eq_data: np.ndarray,
-    ctrl: np.ndarray,
-    idx: np.ndarray,
-    setpoint: np.ndarray,
-    mode: np.ndarray,
-) -> None:  # pragma: no cover - compiled
-    """Joint locks (held joints), lock angles and servo set-points for the coming period."""
-    for j in range(setpoint.shape[0]):
-        e = idx[IDX_LOCK, j]
-        eq_active[e] = mode[j] == HOLD
-        eq_data[e, 0] = setpoint[j]
-        ctrl[idx[IDX_ACT, j]] = setpoint[j]
+def _sweep_beyond(
+    v: Views, js: Joints, bus: int, length: float, far_side: float
+) -> float:  # pragma: no cover - compiled
+    """How far the arm tips reach beyond the rock's far side along the approach axis [m]."""
+    best = -np.inf
+    for j in range(js.body.shape[0]):
+        b = js.body[j]
+        tip = 0.0
+        for k in range(3):
+            e = v.xpos[b, k] + length * v.xmat[b, 3 * k] - v.xpos[bus, k]
+            tip += e * v.xmat[bus, 3 * k + 2]
+        if tip > best:
+            best = tip
+    return best - far_side
 
 
 @numba.njit(cache=True)
-def deploy_linkwise(
-    touch: np.ndarray,
-    setpoint: np.ndarray,
-    mode: np.ndarray,
-    q: np.ndarray,
-    contact_stop: np.ndarray,
-    target: np.ndarray,
-    active: np.ndarray,
-    start: np.ndarray,
-    ripple_base: np.ndarray,
-    ripple_on: np.ndarray,
-    na: int,
-    nl: int,
-    threshold: float,
-    q_min: float,
-    q_max: float,
-    ripple: bool,
+def post_step(
+    drv: DriveState,
+    rd: Readings,
+    js: Joints,
+    sc: Scene,
+    v: Views,
+    c: Constraints,
+    p: Sensing,
+    log: LogRows,
+    row: int,
+    work: np.ndarray,
+    geom_seen: np.ndarray,
 ) -> bool:  # pragma: no cover - compiled
+    """Measurements after one control period, written to log row ``row`` (``log.t`` and
+    ``log.state`` are the caller's); ``work`` (2,) accumulates the drive work [J]. Returns
+    True when the rock has escaped (beyond 1.2 ``p.reach`` or behind the bus face)."""
+    wp, wa = _joint_readings(drv, rd, js, v, c, p.dt)
+    work[0] += wp
+    work[1] += wa
+    ftot, fmax = _rock_forces(c, sc.rock_geom)
+    r_rel = log.r_rel[row]
+    rate, speed = _relative_state(v, sc, r_rel)
+    log.force_total[row] = ftot
+    log.force_max[row] = fmax
+    log.contact_ok[row] = _touch_consistent(rd, js, c, p.threshold, geom_seen)
+    log.rate_rel[row] = rate
+    log.speed_rel[row] = speed
+    if log.state[row] == 1:  # DEPLOY (controller.State)
+        far = r_rel[2] + p.z_extent
+        log.sweep_beyond[row] = _sweep_beyond(v, js, sc.bus, p.link_length, far)
+    else:
+        log.sweep_beyond[row] = np.nan
+    n = drv.q.shape[0]
+    for j in range(n):
+        log.tau[row, j] = drv.tau[j]
+        log.q[row, j] = drv.q[j]
+        log.touch[row, j] = rd.touch[j]
+    for k in range(3):
+        log.v_rock[row, k] = v.qvel[sc.rock_dof + k]
+    dist = math.sqrt(r_rel[0] ** 2 + r_rel[1] ** 2 + r_rel[2] ** 2)
+    return dist > 1.2 * p.reach or r_rel[2] < -0.01
+
+
+@numba.njit(cache=True)
+def deploy_linkwise(lk: Links, ds: Deploy, p: DeployParams) -> bool:  # pragma: no cover - compiled
     """One period of link-by-link deployment (flat arrays, arm-major); True when all done.
 
     The arithmetic of :func:`ejecta.grappler.controller._deploy_linkwise_py`, joint by joint.
     """
-    for a in range(na):
+    nl = p.n_links
+    mode, setpoint, q, touch = lk.mode, lk.setpoint, lk.q, lk.touch
+    for a in range(p.n_arms):
         f = a * nl
-        k = active[a]
+        k = ds.active[a]
         if k >= nl:
             continue
         if mode[f + k] == DRIVE:
             sensed = False
             for kk in range(k, nl):
-                if touch[f + kk] > threshold:
+                if touch[f + kk] > p.threshold:
                     sensed = True
                     break
             if sensed:
                 mode[f + k] = HOLD  # stop on contact: the motor stops, the worm locks
                 setpoint[f + k] = q[f + k]
-                contact_stop[f + k] = True
+                lk.contact_stop[f + k] = True
         if mode[f + k] == HOLD:
             k += 1
-            active[a] = k
+            ds.active[a] = k
             if k >= nl:
                 continue
             mode[f + k] = DRIVE
-            target[f + k] = q_max
-            start[a] = setpoint[f + k]
+            lk.target[f + k] = p.q_max
+            ds.start[a] = setpoint[f + k]
             if k + 1 < nl:
-                ripple_base[a] = setpoint[f + k + 1]
-                ripple_on[a] = ripple
-        if ripple and ripple_on[a] and k + 1 < nl:
-            if mode[f + k] != DRIVE or (mode[f + k + 1] == HOLD and setpoint[f + k] != start[a]):
-                ripple_on[a] = False
+                ds.ripple_base[a] = setpoint[f + k + 1]
+                ds.ripple_on[a] = p.ripple
+        if p.ripple and ds.ripple_on[a] and k + 1 < nl:
+            stalled = mode[f + k + 1] == HOLD and setpoint[f + k] != ds.start[a]
+            if mode[f + k] != DRIVE or stalled:
+                ds.ripple_on[a] = False
                 mode[f + k + 1] = HOLD
                 setpoint[f + k + 1] = q[f + k + 1]
             else:
                 mode[f + k + 1] = FOLLOW
-                want = ripple_base[a] - (setpoint[f + k] - start[a])
-                setpoint[f + k + 1] = max(want, q_min)
-    for a in range(na):
-        if active[a] < nl:
+                want = ds.ripple_base[a] - (setpoint[f + k] - ds.start[a])
+                setpoint[f + k + 1] = max(want, p.q_min)
+    for a in range(p.n_arms):
+        if ds.active[a] < nl:
             return False
     return True

@@ -21,7 +21,14 @@ is also the rock's nominal spin axis after rate matching, paper Fig. "Concept of
 Collisions: link-link, link-bus and everything-rock contacts are all enabled. MuJoCo excludes
 contacts between a body and its parent (``filterparent``), which here removes only the
 overlapping capsule ends at each joint and the base link against the bus it is hinged to - the
-same exclusion a real hinge has.
+same exclusion a real hinge has. (Filtering further pairs was measured and gains nothing: the
+narrow phase's cost is the rock mesh against the links, which must stay.)
+
+Physics rules (issue 14): the contact time constant follows the padded link's Hertz impact on
+the rock (:func:`contact_timeconst`), the step follows the geometry, the speeds, the drive
+servo and that time constant (:func:`geometric_timestep`), and the joint locks are hard
+constraints of two steps (:func:`lock_timeconst`). While every drive is locked the arms are one
+rigid body with the bus: :func:`build_held_model` compiles that scene (the cage test's).
 
 Angles are radians: ``<compiler angle="radian"/>`` is written explicitly because MJCF defaults
 to degrees (REFERENCES.md section 6).
@@ -39,22 +46,22 @@ from scipy.spatial.transform import Rotation
 
 from ejecta.constants import BENNU
 from ejecta.grappler.config import GrappleScenario
+from ejecta.grappler.contact import effective_modulus, hertz_impact
 from ejecta.seeding import case_rng
 
 #: Default reflected inertia of a worm drive's rotor at the joint [kg m^2] (``drive.armature``).
 DRIVE_ARMATURE = 1.0e-4
 
 #: Timestep rule (see :func:`geometric_timestep`): the fastest surface may move at most this
-#: fraction of the smallest contact feature (link radius, rock radius) per step.
-STEP_FEATURE_FRACTION = 0.5
+#: fraction of the smallest contact feature (link radius, rock radius) per step. A contact is
+#: found at the first overlap, so a body passes through another only if it moves more than
+#: both thicknesses (>= two link radii) in one step; one radius per step keeps the largest
+#: undetected overlap at half the thinner body's thickness.
+STEP_FEATURE_FRACTION = 1.0
 
-#: Contact time constant rule (see :func:`contact_timeconst`): 4 ms (the padded 2.5 cm links'
-#: value, ~ a soft pad's impact time) at a 3 mm smallest feature, scaled with sqrt(feature).
-CONTACT_TC_REF = 0.004
-CONTACT_FEATURE_REF = 0.003
-
-#: Timestep rule: bound on kp h^2 / I of the explicit drive position loop.
-SERVO_STABILITY = 0.1
+#: Timestep rule: bound on kp h^2 / I of the drive position loop (its spring is explicit, its
+#: damping implicit in ``implicitfast``): omega h <= 0.71, at least 9 steps a natural period.
+SERVO_STABILITY = 0.5
 
 #: Upper bound of the timestep [s].
 MAX_TIMESTEP = 0.002
@@ -83,19 +90,19 @@ def drive_gains(scenario: GrappleScenario) -> tuple[float, float]:
 def geometric_timestep(scenario: GrappleScenario) -> float:
     """MuJoCo timestep derived from the geometry and the speeds [s].
 
-    Rule (stated in the issue's closing note): the largest step ``h`` that satisfies
+    Rule (issue 14): the largest step ``h`` that satisfies
 
     * contact resolution - the fastest surface speed ``v_max`` (drive speed times the arm's
       reach from its joint 0, plus the rock's rim speed ``spin * r`` and its closing and lateral
       speeds) moves at most :data:`STEP_FEATURE_FRACTION` of the smallest contact feature
-      (link radius, rock radius) per step: ``h <= 0.5 * min(w/2, D/2) / v_max``;
-    * drive stability - ``kp h^2 / armature <= 0.1`` for the explicit position loop;
+      (link radius, rock radius) per step: ``h <= min(w/2, D/2) / v_max``;
+    * drive stability - ``kp h^2 / armature <=`` :data:`SERVO_STABILITY` for the position loop;
     * contact resolution in time - ``h <= tc / 2`` with ``tc`` from :func:`contact_timeconst`
       (MuJoCo's documented minimum: a time constant of at least two steps);
-    * ``h <= 2 ms``;
+    * ``h <=`` :data:`MAX_TIMESTEP`;
 
     rounded down so that the control period ``controller.control_dt`` is a whole number of
-    steps. ``sim.timestep`` overrides the step but never the contact parameters: the
+    steps. ``sim.timestep`` overrides the step but never the contact or lock parameters: the
     convergence test halves the step, not the physics.
     """
     sc = scenario
@@ -122,16 +129,49 @@ def _smallest_feature(sc: GrappleScenario) -> float:
     return min(0.5 * sc.arms.link_width, 0.5 * sc.rock.diameter)
 
 
-def contact_timeconst(scenario: GrappleScenario) -> float:
-    """Contact and joint-lock ``solref`` time constant [s], from the geometry.
+def impact_speed(scenario: GrappleScenario) -> float:
+    """Normal speed at which a link meets the rock [m/s] (the contact rule's reference).
 
-    MuJoCo's soft contact settles a penetration ``~ a tc^2`` under an acceleration ``a``; to keep
-    the penetration the same fraction of the smallest contact feature ``f`` (link radius or rock
-    radius) at every scale, ``tc = 4 ms * sqrt(f / 3 mm)`` (4 ms is the value of the 2.5 cm-link
-    design with its 3 mm link radius, about the impact time of a padded link). Critical damping
-    (damping ratio 1).
+    A ripple-deploying arm's undeployed remainder translates with the tip of its active link
+    (:mod:`ejecta.grappler.controller`), so a link arrives at ``drive.speed * link_length``; the
+    rock adds its closing and lateral speeds. Its spin moves its surface tangentially, not
+    towards the link, and is left out.
     """
-    return CONTACT_TC_REF * math.sqrt(_smallest_feature(scenario) / CONTACT_FEATURE_REF)
+    sc = scenario
+    return sc.drive.speed * sc.arms.link_length + abs(sc.rock.rel_speed) + sc.rock.lateral_speed
+
+
+def contact_timeconst(scenario: GrappleScenario) -> float:
+    """Contact ``solref`` time constant [s], from the padded link's Hertz impact on the rock.
+
+    MuJoCo's contact is a linear spring-damper; with damping ratio 1 (critical, as used: the
+    foam pad is lossy) its compression after an impact peaks ``tc`` after first contact. The
+    rule sets that time to the real one: half the duration of the Hertzian impact
+    (:func:`ejecta.grappler.contact.hertz_impact`) of the rock (volume-equivalent sphere) on
+    the padded link (``arms.pad_modulus``, ``pad_poisson``; radius of curvature ``w / 2``) at
+    :func:`impact_speed` - the usual calibration of a linear contact to Hertz (matching the
+    collision time; e.g. Di Renzo & Di Maio 2004, Chem. Eng. Sci. 59, 525). The stiffness
+    therefore follows the pad, the rock's mass and size, not the timestep.
+    """
+    sc = scenario
+    mass = sc.rock.density * math.pi / 6.0 * sc.rock.diameter**3
+    e_star = effective_modulus(
+        sc.arms.pad_modulus, sc.arms.pad_poisson, sc.rock.youngs_modulus, sc.rock.poisson
+    )
+    duration, _ = hertz_impact(
+        mass, 0.5 * sc.arms.link_width, 0.5 * sc.rock.diameter, e_star, impact_speed(sc)
+    )
+    return 0.5 * duration
+
+
+def lock_timeconst(scenario: GrappleScenario) -> float:
+    """``solref`` time constant of the worm-drive joint locks [s]: two geometric steps.
+
+    The lock is a hard constraint (impedance 0.999: it carries any load with a negligible
+    static deflection); its time constant only sets how fast a violation is recovered, and two
+    steps is the fastest MuJoCo resolves. Tied to the geometric step, not ``sim.timestep``.
+    """
+    return 2.0 * geometric_timestep(scenario)
 
 
 def sim_timestep(scenario: GrappleScenario) -> float:
@@ -256,42 +296,99 @@ def rock_geometry(scenario: GrappleScenario) -> RockGeometry:
     return RockGeometry(rc.shape, semi, vertices, quat, z_ext, max_r, volume)
 
 
-def _arm_xml(scenario: GrappleScenario, i_arm: int) -> str:
+def _arm_xml(scenario: GrappleScenario, i_arm: int, held: np.ndarray | None = None) -> str:
+    """Bodies of arm ``i_arm``; with ``held`` (its joint angles [rad]) the joints are rigid."""
     arms = scenario.arms
     alpha = 2.0 * math.pi * i_arm / arms.n_arms
     r_link = 0.5 * arms.link_width
     z0 = r_link + 0.001  # lie just clear of the face when stowed
     base = (arms.base_radius * math.cos(alpha), arms.base_radius * math.sin(alpha), z0)
-    quat = (math.cos(alpha / 2), 0.0, 0.0, math.sin(alpha / 2))
+    quat = np.array([math.cos(alpha / 2), 0.0, 0.0, math.sin(alpha / 2)])
     length = arms.link_length
     lo, hi = arms.q_min - HARD_STOP_MARGIN, arms.q_max + HARD_STOP_MARGIN
     lines: list[str] = []
     indent = "      "
     for k in range(arms.n_links):
         pos = _fmt(base) if k == 0 else f"{length:.9g} 0 0"
-        q_attr = f' quat="{_fmt(quat)}"' if k == 0 else ""
+        q_body = quat if k == 0 else None
+        if held is not None:  # the hinge (axis -y) turned by the held angle, fixed
+            turn = np.array([math.cos(0.5 * held[k]), 0.0, -math.sin(0.5 * held[k]), 0.0])
+            if q_body is not None:
+                out = np.zeros(4)
+                mujoco.mju_mulQuat(out, q_body, turn)
+                turn = out
+            q_body = turn
+        q_attr = f' quat="{_fmt(q_body)}"' if q_body is not None else ""
         name = f"a{i_arm}l{k}"
         lines.append(f'{indent * (k + 1)}<body name="{name}" pos="{pos}"{q_attr}>')
         inner = indent * (k + 2)
-        lines.append(
-            f'{inner}<joint name="j_{name}" type="hinge" axis="0 -1 0" limited="true" '
-            f'range="{lo:.9g} {hi:.9g}" armature="{scenario.drive.armature:.9g}" '
-            f'damping="0"/>'
-        )
+        if held is None:
+            lines.append(
+                f'{inner}<joint name="j_{name}" type="hinge" axis="0 -1 0" limited="true" '
+                f'range="{lo:.9g} {hi:.9g}" armature="{scenario.drive.armature:.9g}" '
+                f'damping="0"/>'
+            )
         lines.append(
             f'{inner}<geom name="g_{name}" type="capsule" fromto="0 0 0 {length:.9g} 0 0" '
             f'size="{r_link:.9g}" mass="{arms.link_mass:.9g}" rgba="0.75 0.6 0.2 1"/>'
         )
-        lines.append(
-            f'{inner}<site name="s_{name}" type="capsule" fromto="0 0 0 {length:.9g} 0 0" '
-            f'size="{r_link + TOUCH_MARGIN:.9g}" rgba="1 0 0 0.15"/>'
-        )
+        if held is None:
+            lines.append(
+                f'{inner}<site name="s_{name}" type="capsule" fromto="0 0 0 {length:.9g} 0 0" '
+                f'size="{r_link + TOUCH_MARGIN:.9g}" rgba="1 0 0 0.15"/>'
+            )
     for k in reversed(range(arms.n_links)):
         lines.append(f"{indent * (k + 1)}</body>")
     return "\n".join(lines)
 
 
-def build_mjcf(scenario: GrappleScenario, rock: RockGeometry | None = None) -> str:
+def _rock_xml(rock: RockGeometry) -> tuple[str, str]:
+    """(asset, geom attributes) of the rock."""
+    if rock.shape == "sphere":
+        return "", f'type="sphere" size="{rock.semi_axes[0]:.9g}"'
+    if rock.shape == "ellipsoid":
+        return "", f'type="ellipsoid" size="{_fmt(rock.semi_axes)}"'
+    assert rock.vertices is not None
+    return (
+        f'    <mesh name="rock_mesh" vertex="{_fmt(rock.vertices)}"/>\n',
+        'type="mesh" mesh="rock_mesh"',
+    )
+
+
+def _drive_xml(scenario: GrappleScenario) -> str:
+    """Actuator, equality and sensor sections: one servo, one lock, one touch per joint."""
+    sc = scenario
+    acts, eqs, sensors = [], [], []
+    kp, kv = drive_gains(sc)
+    tc_lock = lock_timeconst(sc)
+    for i in range(sc.arms.n_arms):
+        for k in range(sc.arms.n_links):
+            name = f"a{i}l{k}"
+            # Motor on: torque-limited position servo (limit = stall torque while driving).
+            acts.append(
+                f'    <position name="m_{name}" joint="j_{name}" kp="{kp:.9g}" kv="{kv:.9g}" '
+                f'forcelimited="true" forcerange="{-sc.drive.stall_torque:.9g} '
+                f'{sc.drive.stall_torque:.9g}"/>'
+            )
+            # Motor off: the self-locking worm, a hard joint lock (time constant two steps).
+            eqs.append(
+                f'    <joint name="lock_{name}" joint1="j_{name}" polycoef="0 0 0 0 0" '
+                f'solref="{tc_lock:.9g} 1" solimp="0.999 0.9999 0.001 0.5 2"/>'
+            )
+            sensors.append(f'    <touch name="t_{name}" site="s_{name}"/>')
+    nl = chr(10)
+    return (
+        f"  <actuator>{nl}{nl.join(acts)}{nl}  </actuator>{nl}"
+        f"  <equality>{nl}{nl.join(eqs)}{nl}  </equality>{nl}"
+        f"  <sensor>{nl}{nl.join(sensors)}{nl}  </sensor>{nl}"
+    )
+
+
+def build_mjcf(
+    scenario: GrappleScenario,
+    rock: RockGeometry | None = None,
+    held: np.ndarray | None = None,
+) -> str:
     """MJCF text of the whole scene.
 
     Parameters
@@ -300,6 +397,9 @@ def build_mjcf(scenario: GrappleScenario, rock: RockGeometry | None = None) -> s
         Design, rock and physics parameters.
     rock : RockGeometry, optional
         Pre-computed rock geometry (from :func:`rock_geometry`).
+    held : (n_arms, n_links) array, optional
+        Joint angles [rad] of arms held rigid by their locked worm drives: the joints, drives
+        and sensors are left out and the arms fused with the bus (:func:`build_held_model`).
 
     Returns
     -------
@@ -324,51 +424,22 @@ def build_mjcf(scenario: GrappleScenario, rock: RockGeometry | None = None) -> s
             f"arms.base_radius ({arms.base_radius}) must be inside the bus face "
             f"(half-size {min(bx, by)} m)"
         )
-
     rc = sc.rock
     n_hat = np.array([math.cos(rc.offset_azimuth), math.sin(rc.offset_azimuth), 0.0])
     rock_pos = rc.offset * n_hat + np.array([0.0, 0.0, rock.z_extent + rc.gap + stowed_height(sc)])
-    rock_density = rc.density
-    if rock.shape == "sphere":
-        rock_geom = f'type="sphere" size="{rock.semi_axes[0]:.9g}"'
-        asset = ""
-    elif rock.shape == "ellipsoid":
-        rock_geom = f'type="ellipsoid" size="{_fmt(rock.semi_axes)}"'
-        asset = ""
-    else:
-        assert rock.vertices is not None
-        asset = f'    <mesh name="rock_mesh" vertex="{_fmt(rock.vertices)}"/>\n'
-        rock_geom = 'type="mesh" mesh="rock_mesh"'
-
-    arm_xml = "\n".join(_arm_xml(sc, i) for i in range(arms.n_arms))
-    acts = []
-    eqs = []
-    sensors = []
-    kp, kv = drive_gains(sc)
-    h = sim_timestep(sc)
-    tc = contact_timeconst(sc)
-    for i in range(arms.n_arms):
-        for k in range(arms.n_links):
-            name = f"a{i}l{k}"
-            # Motor on: torque-limited position servo (limit = stall torque while driving).
-            acts.append(
-                f'    <position name="m_{name}" joint="j_{name}" kp="{kp:.9g}" kv="{kv:.9g}" '
-                f'forcelimited="true" forcerange="{-sc.drive.stall_torque:.9g} '
-                f'{sc.drive.stall_torque:.9g}"/>'
-            )
-            # Motor off: the self-locking worm, a hard joint lock (time constant two steps).
-            eqs.append(
-                f'    <joint name="lock_{name}" joint1="j_{name}" polycoef="0 0 0 0 0" '
-                f'solref="{tc:.9g} 1" solimp="0.999 0.9999 0.001 0.5 2"/>'
-            )
-            sensors.append(f'    <touch name="t_{name}" site="s_{name}"/>')
+    asset, rock_geom = _rock_xml(rock)
+    arm_xml = "\n".join(
+        _arm_xml(sc, i, None if held is None else held[i]) for i in range(arms.n_arms)
+    )
+    fuse = ' fusestatic="true"' if held is not None else ""
+    tail = _drive_xml(sc) if held is None else ""
     return f"""<mujoco model="ejecta_grappler">
-  <compiler angle="radian" autolimits="true" inertiafromgeom="true"/>
-  <option timestep="{h:.9g}" gravity="{gravity}" integrator="implicitfast"
+  <compiler angle="radian" autolimits="true" inertiafromgeom="true"{fuse}/>
+  <option timestep="{sim_timestep(sc):.9g}" gravity="{gravity}" integrator="implicitfast"
           cone="elliptic" impratio="1"/>
   <default>
     <geom contype="1" conaffinity="1" condim="4" friction="{mu:.9g} 0.002 0.0001"
-          solref="{tc:.9g} 1" solimp="0.95 0.99 0.001"/>
+          solref="{contact_timeconst(sc):.9g} 1" solimp="0.95 0.99 0.001"/>
   </default>
   <asset>
 {asset}  </asset>
@@ -381,20 +452,64 @@ def build_mjcf(scenario: GrappleScenario, rock: RockGeometry | None = None) -> s
     </body>
     <body name="rock" pos="{_fmt(rock_pos)}" quat="{_fmt(rock.quat_wxyz)}">
       <freejoint name="rock_free"/>
-      <geom name="g_rock" {rock_geom} density="{rock_density:.9g}" rgba="0.45 0.4 0.35 1"/>
+      <geom name="g_rock" {rock_geom} density="{rc.density:.9g}" rgba="0.45 0.4 0.35 1"/>
     </body>
   </worldbody>
-  <actuator>
-{chr(10).join(acts)}
-  </actuator>
-  <equality>
-{chr(10).join(eqs)}
-  </equality>
-  <sensor>
-{chr(10).join(sensors)}
-  </sensor>
-</mujoco>
+{tail}</mujoco>
 """
+
+
+@dataclass
+class HeldModel:
+    """The scene with every arm rigid at its held joint angles (fused with the bus)."""
+
+    model: mujoco.MjModel
+    bus_body: int
+    rock_body: int
+    bus_qpos: int
+    bus_dof: int
+    rock_qpos: int
+    rock_dof: int
+
+
+def build_held_model(gm: GrapplerModel, joint_angles: np.ndarray) -> HeldModel:
+    """Compile the scene with the arms rigid at ``joint_angles`` [rad] ((n_arms, n_links)).
+
+    A locked worm drive is not back-drivable: while every drive is off, the arms move as one
+    rigid body with the bus. This model has only the two free bodies (12 DOF instead of
+    12 + one per joint, no joint locks, no link-link contacts, which would be internal forces
+    of the rigid body), the same geometry, masses and contact parameters: the cage test
+    (:func:`ejecta.grappler.capture.cage_test`) runs on it, ~2-4x faster a step.
+    """
+    q = np.asarray(joint_angles, float).reshape(gm.shape)
+    m = mujoco.MjModel.from_xml_string(build_mjcf(gm.scenario, gm.rock, held=q))
+    obj = mujoco.mjtObj
+    bus_j = mujoco.mj_name2id(m, obj.mjOBJ_JOINT, "bus_free")
+    rock_j = mujoco.mj_name2id(m, obj.mjOBJ_JOINT, "rock_free")
+    return HeldModel(
+        model=m,
+        bus_body=mujoco.mj_name2id(m, obj.mjOBJ_BODY, "bus"),
+        rock_body=mujoco.mj_name2id(m, obj.mjOBJ_BODY, "rock"),
+        bus_qpos=int(m.jnt_qposadr[bus_j]),
+        bus_dof=int(m.jnt_dofadr[bus_j]),
+        rock_qpos=int(m.jnt_qposadr[rock_j]),
+        rock_dof=int(m.jnt_dofadr[rock_j]),
+    )
+
+
+def held_data(hm: HeldModel, gm: GrapplerModel, d: mujoco.MjData) -> mujoco.MjData:
+    """MjData of ``hm`` with the bus and rock states of the full scene's ``d`` (time included)."""
+    out = mujoco.MjData(hm.model)
+    for dst, src, n in (
+        (hm.bus_qpos, gm.bus_qpos, 7),
+        (hm.rock_qpos, gm.rock_qpos, 7),
+    ):
+        out.qpos[dst : dst + n] = d.qpos[src : src + n]
+    for dst, src in ((hm.bus_dof, gm.bus_dof), (hm.rock_dof, gm.rock_dof)):
+        out.qvel[dst : dst + 6] = d.qvel[src : src + 6]
+    out.time = d.time
+    mujoco.mj_forward(hm.model, out)
+    return out
 
 
 def build_model(scenario: GrappleScenario) -> GrapplerModel:

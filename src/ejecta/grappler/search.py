@@ -12,11 +12,24 @@ Objectives: maximise the capture fraction over a fixed seeded sample of the slot
 (common random numbers: every design meets the same rocks; contacts from
 :func:`ejecta.grappler.population.sample_contacts`), minimise the grappler mass.
 
-Constraints of a nanospacecraft's front face (stated assumptions, a 4 kg, 10 cm-face bus):
+Constraints of a nanospacecraft's front face (stated in :mod:`ejecta.grappler.stowage`, which
+measures them on the MuJoCo model of each design with its arms folded for launch):
 
-* grappler mass <= 0.25 kg (links, drives and ring, :func:`ejecta.grappler.designs.design_mass`);
-* stowed arms within the face: ``base_radius + n_links * link_length <= 0.05 m``;
-* the builder's own validity rules (arms reaching the axis, arms not colliding at rest).
+* stowed footprint radius <= :data:`FACE_HALF_M` = 0.05 m (the 10 cm face of the 10 cm bus
+  cube of :class:`ejecta.grappler.config.BusConfig`);
+* stowed height ahead of the face <= :data:`HEIGHT_ALLOWANCE_M` = 0.10 m (one 1U slot ahead of
+  the bus);
+* grappler mass <= :data:`MASS_LIMIT_KG` = 0.25 kg, a quarter of the mission room's 1.0 kg
+  daughter bus (``ejecta.mission.design.BUS_MASS_KG``; not the 4 kg reaction mass of the
+  capture simulation's ``bus.mass``), links, drives and ring
+  (:func:`ejecta.grappler.designs.design_mass`);
+* deploy time (stowed -> open at drive speed) <= :data:`DEPLOY_LIMIT_S` = 10 s, 1/30 of the
+  mission's 300 s terminal phase;
+* validity: the builder's own rules (arms reaching the axis, arms not colliding at rest) and a
+  collision-free stowed pose and deployment (0 ok / 1 rejected).
+
+These replace the flat-stow rule ``base_radius + n_links * link_length <= 0.05 m`` of the first
+search, which assumed the arms stowed lying flat and radially outward.
 
 Resumable: every evaluated (design, contact) result is appended to ``evals.jsonl`` in the output
 folder and reused on ``--resume``.
@@ -35,9 +48,17 @@ import pandas as pd
 
 from ejecta.grappler.designs import design_mass, get_design, scaled_overrides
 from ejecta.grappler.population import sample_contacts
+from ejecta.grappler.stowage import (
+    DEPLOY_LIMIT_S,
+    HEIGHT_ALLOWANCE_M,
+    MASS_LIMIT_KG,
+    stowage_report,
+)
 
-MASS_LIMIT_KG = 0.25
+#: Half the 10 cm front face [m]: the stowed footprint radius limit.
 FACE_HALF_M = 0.05
+#: Value of a constraint that cannot be measured (an invalid design): violated by a wide margin.
+UNMEASURED = 1.0e3
 BOUNDS = {
     "scale": (0.1, 0.4),
     "n_arms": (3, 8),
@@ -68,19 +89,60 @@ def design_overrides(p: dict[str, Any]) -> dict[str, Any]:
     return ov
 
 
-def constraints(p: dict[str, Any]) -> tuple[float, float, float]:
-    """(mass [kg], stowed outer radius [m], validity: 0 ok / 1 rejected by the builder)."""
-    from ejecta.grappler.capture import scenario_with
+def constraint_values(p: dict[str, Any]) -> dict[str, float]:
+    """Front-face constraint values of a decoded design (module docstring).
 
+    Returns
+    -------
+    dict
+        ``mass_kg``, ``stowed_radius_m``, ``stowed_height_m``, ``deploy_time_s`` (NaN for an
+        invalid design) and ``invalid`` (0 ok / 1 rejected by the builder or unable to stow and
+        deploy without a collision).
+    """
     ov = design_overrides(p)
     mass = design_mass(ov)
-    outer = ov["arms.base_radius"] + ov["arms.n_links"] * ov["arms.link_length"]
+    nan = float("nan")
     try:
-        scenario_with(**ov)
-        bad = 0.0
+        rep = stowage_report(ov)
     except ValueError:
-        bad = 1.0
-    return mass, outer, bad
+        return {
+            "mass_kg": mass,
+            "stowed_radius_m": nan,
+            "stowed_height_m": nan,
+            "deploy_time_s": nan,
+            "invalid": 1.0,
+        }
+    return {
+        "mass_kg": mass,
+        "stowed_radius_m": rep.footprint_radius_m,
+        "stowed_height_m": rep.height_m,
+        "deploy_time_s": rep.deploy_time_s,
+        "invalid": 0.0 if rep.collision_free else 1.0,
+    }
+
+
+def constraints(p: dict[str, Any]) -> tuple[float, float, float]:
+    """(mass [kg], stowed footprint radius [m], validity: 0 ok / 1 rejected) of a decoded design;
+    the full set is :func:`constraint_values`."""
+    v = constraint_values(p)
+    return v["mass_kg"], v["stowed_radius_m"], v["invalid"]
+
+
+def constraint_violations(rec: dict[str, Any]) -> list[float]:
+    """pymoo inequality constraints (``<= 0`` feasible) of a :func:`constraint_values` record;
+    an unmeasured value counts as violated by :data:`UNMEASURED`."""
+
+    def g(value: float, limit: float) -> float:
+        v = float(value)
+        return v - limit if math.isfinite(v) else UNMEASURED
+
+    return [
+        g(rec["mass_kg"], MASS_LIMIT_KG),
+        g(rec["stowed_radius_m"], FACE_HALF_M),
+        g(rec["stowed_height_m"], HEIGHT_ALLOWANCE_M),
+        g(rec["deploy_time_s"], DEPLOY_LIMIT_S),
+        float(rec["invalid"]) - 0.5,
+    ]
 
 
 def _key(p: dict[str, Any]) -> str:
@@ -172,9 +234,9 @@ def run_search(
     def evaluate(designs: list[dict[str, Any]]) -> list[float]:
         tasks = []
         for p in designs:
-            mass, outer, bad = constraints(p)
-            records[_key(p)] = {**p, "mass_kg": mass, "stowed_radius_m": outer, "invalid": bad}
-            if bad:
+            vals = constraint_values(p)
+            records[_key(p)] = {**p, **vals}
+            if vals["invalid"]:
                 continue
             for c in cont:
                 if (_key(p), c["index"]) not in done:
@@ -211,21 +273,12 @@ def run_search(
         def __init__(self) -> None:
             lo = np.array([BOUNDS[k][0] for k in VARS], float)
             hi = np.array([BOUNDS[k][1] for k in VARS], float)
-            super().__init__(n_var=len(VARS), n_obj=2, n_ieq_constr=3, xl=lo, xu=hi)
+            super().__init__(n_var=len(VARS), n_obj=2, n_ieq_constr=5, xl=lo, xu=hi)
 
         def _evaluate(self, x: np.ndarray, out_: dict[str, Any], *args: Any, **kw: Any) -> None:
             designs = [decode(row) for row in x]
             fr = evaluate(designs)
-            g = []
-            for p in designs:
-                rec = records[_key(p)]
-                g.append(
-                    [
-                        rec["mass_kg"] - MASS_LIMIT_KG,
-                        rec["stowed_radius_m"] - FACE_HALF_M,
-                        rec["invalid"] - 0.5,
-                    ]
-                )
+            g = [constraint_violations(records[_key(p)]) for p in designs]
             out_["F"] = np.column_stack(
                 [-np.asarray(fr), [records[_key(p)]["mass_kg"] for p in designs]]
             )
@@ -234,11 +287,9 @@ def run_search(
     algo = NSGA2(pop_size=pop_size)
     minimize(_Problem(), algo, ("n_gen", generations), seed=seed, verbose=False)
     table = pd.DataFrame(list(records.values()))
-    table["feasible"] = (
-        (table["mass_kg"] <= MASS_LIMIT_KG)
-        & (table["stowed_radius_m"] <= FACE_HALF_M)
-        & (table["invalid"] == 0)
-    )
+    table["feasible"] = [
+        all(v <= 0.0 for v in constraint_violations(rec)) for rec in table.to_dict("records")
+    ]
     table = table.sort_values(["feasible", "capture", "mass_kg"], ascending=[False, False, True])
     table.to_csv(out / "designs.csv", index=False)
     meta = {
@@ -249,6 +300,9 @@ def run_search(
         "generations": generations,
         "mass_limit_kg": MASS_LIMIT_KG,
         "face_half_m": FACE_HALF_M,
+        "height_allowance_m": HEIGHT_ALLOWANCE_M,
+        "deploy_limit_s": DEPLOY_LIMIT_S,
+        "shipped_member_stowage": des.stowage().as_dict(),
         "shipped_member": des.as_dict(),
     }
     (out / "search.json").write_text(json.dumps(meta, indent=2, default=float))

@@ -22,6 +22,19 @@ evaluation):
    singularity subtraction with local closed-form near-field terms, as in the precorrected-FFT
    method (Phillips & White 1997, IEEE TCAD 16:1059) with partition-of-unity windows (Ying,
    Biros & Zorin 2006, J. Comput. Phys. 219:247), applied to the closed-form polyhedron terms.
+   Fine layer (default ``near_refine = 3``): two-level singularity subtraction. The coarse
+   grid holds ``U - C_w`` for wide windows (blob radius ``near_coarse_kappa * h``, so that the
+   coarse remainder is smooth to its 1e-4 level), a fine B-spline grid of spacing
+   ``h / near_refine`` on a box around the body holds ``C_w - C_n`` (both computed from the
+   closed-form facet terms alone, no exact-polyhedron sum: cheap), and the evaluation adds
+   ``C_n``, the windows sized on the fine spacing: fewer facets per point (v20 at the
+   surface: 12 listed per cell instead of 41). The fine spline's outer three layers of
+   coefficients are zero, so it vanishes at and beyond its box (no seam). Window plateaus also
+   cover ``NEAR_GAMMA`` circumradii for a facet of circumradius ``max_radius / 16``, scaled as
+   radius^(5/3) (the proxy's residual at the plateau edge ~ area (radius / a)^3): large facets
+   get wide windows without forcing them on small ones. Facet records are stored in Morton
+   order of their centroids (Morton 1966) and batches are evaluated in grid-cell order, for
+   memory locality (results are independent of the order).
    Without it (``near_field=False``, the version-1 field), nodes inside the body within
    ``band`` of the surface hold the analytic continuation of the exterior potential
    ``U_in + 2 pi G rho d^2`` (d the distance to the surface), which removes the kink; the grid
@@ -30,16 +43,15 @@ evaluation):
 5. Optionally (``exact_below > 0``, for validation) the exact polyhedron is evaluated within
    ``exact_below`` of the surface, handed over smoothly to the grid field.
 
-Measured error against the exact polyhedron (max relative acceleration error, default options
-near_kappa 3.0, near_beta 0.5, h = R_B / 40, ``benchmarks/bench_near_surface.py``, seeded points
-per altitude): built-in shape (2,048 facets, h = 7.06 m, 500 points): <= 6.2e-4 from the surface
-to 10 m, 3.4e-4 at 20 m, <= 2.3e-5 from 1 to 10 R_B; v20 shape (12,288 facets, h = 7.16 m, 150
-points): <= 6.3e-4 from the surface to 10 m, 2.4e-4 at 20 m, <= 7e-6 from 1 to 10 R_B (the
-former 3.5 / 1.0 windows: <= 4.2e-4 and 3.9e-4, with 1.4x / 1.5x as many facets per window).
-Cost (batch API on 2 threads, shared machine at a quiet moment; per CPU-second in brackets): at
-the surface 1.27e6 [6.3e5] (built-in: 9.5 facets in window, ~0.13 us each) and 4.2e5 [2.1e5]
-(v20: 43 facets) accelerations/s; 10-50 m 3.4e6 / 2.5e6; 1-10 R_B 7.4e6 / 3.3e6. Build (CPU,
-2 threads): 66 s (built-in), 317 s (v20). Tests: tests/gravity/test_gravity_near_surface.py,
+Measured error against the exact polyhedron (max relative acceleration error, default options,
+h = R_B / 40, seeded points per altitude, 300-400 per altitude): built-in shape (2,048 facets)
+<= 3.9e-4 from 0.5 m below the surface to 30 m, <= 1.3e-4 from 1 to 10 R_B; v20 (12,288
+facets) <= 3.8e-4 from -0.5 to 10 m, 1.1e-4 at 20 m, <= 1.5e-4 from 1 to 10 R_B (version 2, no
+fine layer: 6.3e-4 / 6.9e-4). Cost, v20 at the surface: 5.9e5-6.9e5 accelerations per
+CPU-second (batch API; 2.0e5 before; ~2x that on 2 free cores), see
+``benchmarks/bench_gravity.py`` for the figures per altitude band (the slowest is now the
+1.3-1.5 R_B grid/harmonics blend, 5.0e5 per CPU-second: the degree-20 series). Fine layer
+memory: float32, ~81 MB for Bennu at h / 3. Tests: tests/gravity/test_gravity_near_surface.py,
 test_gravity_fast.py.
 """
 
@@ -66,7 +78,7 @@ from ejecta.kernel_binding import cache_lock, cache_root
 from ejecta.shape import Shape
 
 #: Bump when the precomputation changes, so stale caches are ignored.
-CACHE_VERSION = 2
+CACHE_VERSION = 3  # 3: the fine layer (coarse remainder + fine difference grid), issue 20
 
 #: Default near-surface correction (multiples of the spacing h): blob radius kappa h of the smooth
 #: facet proxies; window plateau to the blobs' reach, then a smooth fall to zero over beta h
@@ -75,6 +87,24 @@ CACHE_VERSION = 2
 #: for a max error of 6.5e-4 instead of 3.9e-4 (benchmarks/bench_near_surface.py, issue 20).
 NEAR_KAPPA = 3.0
 NEAR_BETA = 0.5
+
+#: Fine layer: the evaluation windows are sized on the fine spacing ``h / NEAR_REFINE``; the
+#: coarse grid holds the remainder of wider windows (blob radius ``NEAR_COARSE_KAPPA * h``, fall
+#: ``NEAR_COARSE_BETA * h``, never evaluated at run time), and a fine B-spline grid in a box
+#: around the body holds the difference of the two corrections (module docstring).
+NEAR_REFINE = 3.0
+
+#: Window plateaus reach at least this many facet circumradii from the centroid (windows
+#: adapt to the facet size: the proxy's quadrature residual falls as (radius / distance)^3)...
+NEAR_GAMMA = 1.75
+#: ... for a facet of circumradius max_radius / NEAR_GAMMA_SIZE (smaller facets need less:
+#: the floor is NEAR_GAMMA radius (radius / (max_radius / NEAR_GAMMA_SIZE))^(2/3)).
+NEAR_GAMMA_SIZE = 16.0
+NEAR_COARSE_KAPPA = 4.5
+NEAR_COARSE_BETA = 1.0
+
+#: Batches of at least this many points are evaluated in grid-cell order (memory locality).
+LOCALITY_SORT_MIN = 256
 
 #: Near-surface cells list the facets within this many grid spacings (the largest exact_below).
 EXACT_REACH = 2.0
@@ -169,6 +199,9 @@ class FastGravity(BatchKernelGravity):
         near_kappa: float = NEAR_KAPPA,
         near_beta: float = NEAR_BETA,
         cache_only: bool = False,
+        near_refine: float = NEAR_REFINE,
+        near_coarse_kappa: float = NEAR_COARSE_KAPPA,
+        near_gamma: float = NEAR_GAMMA,
     ) -> None:
         rho = shape.density if density is None else float(density)
         if not (math.isfinite(rho) and rho > 0):
@@ -195,6 +228,12 @@ class FastGravity(BatchKernelGravity):
             raise ValueError(f"near_kappa must lie in [1, 6], got {near_kappa!r}")
         if not (math.isfinite(near_beta) and 0.5 <= near_beta <= 6.0):
             raise ValueError(f"near_beta must lie in [0.5, 6], got {near_beta!r}")
+        if not (isinstance(near_refine, (int, float)) and 1.0 <= near_refine <= 4.0):
+            raise ValueError(f"near_refine must lie in [1, 4], got {near_refine!r}")
+        if not (math.isfinite(near_coarse_kappa) and 1.0 <= near_coarse_kappa <= 8.0):
+            raise ValueError(f"near_coarse_kappa must lie in [1, 8], got {near_coarse_kappa!r}")
+        if not (math.isfinite(near_gamma) and 0.0 <= near_gamma <= 4.0):
+            raise ValueError(f"near_gamma must lie in [0, 4], got {near_gamma!r}")
         if exact_below is None:
             exact_below = 0.0 if near_field else 1.25 * h
         if not (math.isfinite(exact_below) and 0.0 <= exact_below <= EXACT_REACH * h):
@@ -218,11 +257,24 @@ class FastGravity(BatchKernelGravity):
             "exact_reach": EXACT_REACH * h,
         }
         self._ns_geom = None
+        self._ns_coarse = None
+        self._gamma = float(near_gamma)
         if near_field:
-            self.options["near_field"] = {"kappa": float(near_kappa), "beta": float(near_beta)}
-            self._ns_geom = self._near_geometry()
-            # The correction must vanish where the harmonics take over (r >= r_out).
+            nf = {"kappa": float(near_kappa), "beta": float(near_beta)}
+            nf["refine"] = float(near_refine)
+            nf["gamma"] = float(near_gamma)
+            nf["gamma_size"] = NEAR_GAMMA_SIZE
+            if near_refine > 1.0:
+                nf["coarse_kappa"] = float(near_coarse_kappa)
+                nf["coarse_beta"] = NEAR_COARSE_BETA
+            self.options["near_field"] = nf
+            self._ns_geom = self._near_geometry(near_kappa, near_beta, h / near_refine)
+            if near_refine > 1.0:
+                self._ns_coarse = self._near_geometry(near_coarse_kappa, NEAR_COARSE_BETA, h)
+            # The corrections must vanish where the harmonics take over (r >= r_out).
             reach = float(np.sqrt(self._ns_geom[2].max()))
+            if self._ns_coarse is not None:
+                reach = max(reach, float(np.sqrt(self._ns_coarse[2].max())))
             room = r_out * rb - float(np.linalg.norm(self._ns_geom[0], axis=1).max())
             if reach >= room:
                 raise ValueError(
@@ -244,14 +296,14 @@ class FastGravity(BatchKernelGravity):
             # test workers) wait for the first to write it, then load it.
             with cache_lock(self.cache_path.name):
                 if self.cache_path.is_file():
-                    coef, lo, cc, ss, csr, nsl = self._load()
+                    coef, lo, cc, ss, csr, nsl, fine = self._load()
                 elif cache_only:
                     raise FileNotFoundError(f"no cached fast field at {self.cache_path}")
                 else:
-                    coef, lo, cc, ss, csr, nsl = self._build(progress)
-                    self._save(coef, lo, cc, ss, csr, nsl)
+                    coef, lo, cc, ss, csr, nsl, fine = self._build(progress)
+                    self._save(coef, lo, cc, ss, csr, nsl, fine)
         else:
-            coef, lo, cc, ss, csr, nsl = self._build(progress)
+            coef, lo, cc, ss, csr, nsl, fine = self._build(progress)
         self.r_in = r_in * rb
         self.r_out = r_out * rb
         self.kernel = _k.accel_into
@@ -275,6 +327,7 @@ class FastGravity(BatchKernelGravity):
             float(exact_below) ** 2,
             *polyhedron_kernel_data(shape, rho),
             *self._near_data(nsl),
+            *self._fine_data(fine),
         )
 
     def _load(self) -> tuple:
@@ -285,7 +338,8 @@ class FastGravity(BatchKernelGravity):
             self.precompute_cpu_seconds = float(z["cpu_seconds"])
         csr = (z["cell_ptr"], z["cell_start"], z["cell_facets"])
         nsl = (z["ns_ptr"], z["ns_start"], z["ns_facets"]) if "ns_ptr" in z.files else None
-        return z["coef"], z["lo"], z["C"], z["S"], csr, nsl
+        fine = (z["fine_coef"], z["fine_lo"]) if "fine_coef" in z.files else None
+        return z["coef"], z["lo"], z["C"], z["S"], csr, nsl, fine
 
     def _build(self, progress: Callable[[int, int], None] | None) -> tuple:
         t0 = time.perf_counter()
@@ -303,12 +357,15 @@ class FastGravity(BatchKernelGravity):
         ss: np.ndarray,
         csr: tuple,
         nsl: tuple | None,
+        fine: tuple | None = None,
     ) -> None:
         self.cache_path.parent.mkdir(parents=True, exist_ok=True)
         tmp = self.cache_path.with_suffix(f".tmp{os.getpid()}.npz")
         extra = {}
         if nsl is not None:
             extra = {"ns_ptr": nsl[0], "ns_start": nsl[1], "ns_facets": nsl[2]}
+        if fine is not None:
+            extra.update(fine_coef=fine[0], fine_lo=fine[1])
         np.savez(
             tmp,
             **extra,
@@ -326,20 +383,28 @@ class FastGravity(BatchKernelGravity):
 
     # -- near-surface correction (ejecta.core.near_surface) --------------------------------------
 
-    def _near_geometry(self) -> tuple:
-        """(centroids (F,3), a^2 (F,), b^2 (F,), packed facet records (F, 40) of
-        :func:`ejecta.core.near_surface.pack_facets`, 1 / blob radius)."""
-        sh, h = self.shape, self.spacing
-        nf = self.options["near_field"]
+    def _near_geometry(self, kappa: float, beta: float, h: float) -> tuple:
+        """Windows sized on spacing h [m]: (centroids (F,3), a^2 (F,), b^2 (F,), packed facet
+        records (F, 40) of :func:`ejecta.core.near_surface.pack_facets`, 1 / blob radius)."""
+        sh = self.shape
         verts = np.ascontiguousarray(sh.vertices, dtype=np.float64)
         faces = np.ascontiguousarray(sh.faces, dtype=np.int64)
         fnorm = np.ascontiguousarray(sh.facet_normals, dtype=np.float64)
+        # Records in Morton (Z-curve) order of the centroids: a cell's facets then lie in a few
+        # contiguous runs of memory (the correction's indices are its own; nothing else sees them).
+        order = _ns.morton_order(verts[faces].mean(axis=1))
+        faces, fnorm = np.ascontiguousarray(faces[order]), np.ascontiguousarray(fnorm[order])
         cent, circ, emn, elen, quad, area = _ns.facet_geometry(verts, faces, fnorm)
-        rk = nf["kappa"] * h
+        rk = kappa * h
         qmax = np.linalg.norm(quad - cent[:, None, :], axis=2).max(axis=1)
         # Plateau: every blob and the facet itself (plus h / 2) lie inside it.
-        a = np.maximum(qmax + rk, circ + 0.5 * h)
-        b = a + nf["beta"] * h
+        # Facet-size-adaptive floor (module constant NEAR_GAMMA): the proxy's residual at the
+        # plateau edge scales as area x (radius / a)^3 ~ radius^5 / a^3, so a large facet needs
+        # a ~ radius^(5/3); a small facet does not force a large window on the others.
+        rho_ref = sh.max_radius / NEAR_GAMMA_SIZE
+        big = self._gamma * circ * (circ / rho_ref) ** (2.0 / 3.0)
+        a = np.maximum(np.maximum(qmax + rk, circ + 0.5 * h), big)
+        b = a + beta * h
         rec = _ns.pack_facets(verts, faces, fnorm, cent, a * a, b * b, emn, elen, quad, area)
         return cent, a * a, b * b, rec, 1.0 / rk
 
@@ -363,66 +428,85 @@ class FastGravity(BatchKernelGravity):
             float(inv_rk),
         )
 
-    def _near_lists(self, pts: np.ndarray, pad: float, tree: Any) -> tuple[np.ndarray, np.ndarray]:
-        """For points (N,3), the facets whose window reaches within ``pad`` [m] of them (CSR:
-        ``start`` (N+1,) int64, ``facets`` (K,) int32)."""
-        cent, b2 = self._ns_geom[0], self._ns_geom[2]
-        b = np.sqrt(b2)
-        lists = tree.query_ball_point(pts, r=float(b.max()) + pad)
-        counts = np.array([len(c) for c in lists], dtype=np.int64)
-        owner = np.repeat(np.arange(len(pts)), counts)
-        cand = np.concatenate([np.asarray(c, dtype=np.int64) for c in lists if c] or [[]])
-        cand = cand.astype(np.int64)
-        dist = np.linalg.norm(pts[owner] - cent[cand], axis=1)
-        keep = dist < b[cand] + pad
-        owner, cand = owner[keep], cand[keep]
-        cnt = np.bincount(owner, minlength=len(pts))
-        start = np.concatenate([[0], np.cumsum(cnt)]).astype(np.int64)
-        return start, cand.astype(np.int32)
+    def _fine_data(self, fine: tuple | None) -> tuple:
+        """The three fine-layer kernel-data items (a (1, 1, 1) placeholder without it)."""
+        if fine is None:
+            return (np.zeros((1, 1, 1), dtype=np.float32), np.zeros(3), 1.0)
+        refine = self.options["near_field"]["refine"]
+        return (
+            np.ascontiguousarray(fine[0], dtype=np.float32),
+            np.ascontiguousarray(fine[1], dtype=np.float64),
+            refine / self.spacing,
+        )
 
-    def _near_cells(self, n: int, lo: np.ndarray) -> tuple:
-        """Per-cell lists of the facets whose window reaches some point of the cell (CSR)."""
-        from scipy.spatial import cKDTree
-
-        cent, b2 = self._ns_geom[0], self._ns_geom[2]
+    def _near_cells(self, n: int, lo: np.ndarray, geom: tuple) -> tuple:
+        """Per-cell lists (CSR) of the facets whose window (``geom``) reaches some point of the
+        cell, on the (n - 1)^3 cells of the grid of origin ``lo``."""
+        cent, b2 = geom[0], geom[2]
         h = self.spacing
         half_diag = 0.5 * math.sqrt(3.0) * h
-        tree = cKDTree(cent)
         ax = lo[0] + h * (np.arange(n - 1) + 0.5)
         cx, cy, cz = np.meshgrid(ax, ax, ax, indexing="ij")
         centres = np.stack([cx.ravel(), cy.ravel(), cz.ravel()], axis=1)
         rc = np.linalg.norm(centres, axis=1)
         reach = float(np.sqrt(b2.max())) + half_diag
         maybe = np.flatnonzero(rc < self.shape.max_radius + reach)
-        start, facets = self._near_lists(centres[maybe], half_diag, tree)
+        start, facets = _ns.window_lists(centres[maybe], half_diag, cent, np.sqrt(b2))
         cnt = np.diff(start)
         has = cnt > 0
         cells = maybe[has]
         ptr = np.full((n - 1) ** 3, -1, dtype=np.int64)
         ptr[cells] = np.arange(len(cells))
         start = np.concatenate([[0], np.cumsum(cnt[has])]).astype(np.int64)
-        self.node_counts["near_cells"] = len(cells)
-        self.node_counts["near_list_mean"] = float(cnt[has].mean()) if len(cells) else 0.0
         return ptr.reshape(n - 1, n - 1, n - 1), start, facets
 
-    def _near_correction_nodes(self, pts: np.ndarray) -> np.ndarray:
-        """The correction C [m^2/s^2] at points (N,3) (0 where no window reaches)."""
-        from scipy.spatial import cKDTree
-
-        cent, _, b2, rec, inv_rk = self._ns_geom
-        sh = self.shape
+    def _cell_correction(
+        self, pts: np.ndarray, lo: np.ndarray, lists: tuple, geom: tuple
+    ) -> np.ndarray:
+        """The correction C [m^2/s^2] of the windows ``geom`` at points (N,3) of the grid of
+        origin ``lo`` (0 where no window reaches), from the cell lists ``lists``."""
+        ptr, start, facets = lists
         out = np.zeros(len(pts))
         r = np.linalg.norm(pts, axis=1)
-        idx = np.flatnonzero(r < sh.max_radius + float(np.sqrt(b2.max())))
+        idx = np.flatnonzero(r < self.shape.max_radius + float(np.sqrt(geom[2].max())))
         if len(idx) == 0:
             return out
-        q = np.ascontiguousarray(pts[idx])
-        start, facets = self._near_lists(q, 0.0, cKDTree(cent))
         u = np.empty(len(idx))
+        q = np.ascontiguousarray(pts[idx])
         grho = G * self.density
-        _ns.correction_nodes(q, start, facets, grho, rec, inv_rk, u)
+        _ns.correction_cells(
+            q, lo, 1.0 / self.spacing, ptr, start, facets, grho, geom[3], geom[4], u
+        )
         out[idx] = u
         return out
+
+    def _fine_layer(self, lo: np.ndarray, lists_c: tuple, lists_f: tuple) -> tuple:
+        """Fine B-spline coefficients (float32) of C_coarse - C_fine on a box of spacing
+        h / refine around the body, and the box origin [m]; the outer three layers of
+        coefficients are zero, so the layer's spline is exactly 0 at and beyond the box."""
+        from scipy.ndimage import spline_filter
+
+        gc, gf = self._ns_coarse, self._ns_geom
+        hf = self.spacing / self.options["near_field"]["refine"]
+        reach = float(np.sqrt(max(gc[2].max(), gf[2].max())))
+        cent = gc[0]
+        flo = cent.min(axis=0) - (reach + 6.0 * hf)
+        nf = np.ceil((cent.max(axis=0) + reach + 6.0 * hf - flo) / hf).astype(np.int64) + 1
+        d = np.empty(tuple(int(k) for k in nf))
+        _ns.difference_nodes(
+            flo, hf, lo, 1.0 / self.spacing,
+            lists_c[0], lists_c[1], lists_c[2], gc[3], gc[4],
+            lists_f[0], lists_f[1], lists_f[2], gf[3], gf[4],
+            G * self.density, d,
+        )  # fmt: skip
+        coef = spline_filter(d, order=3, mode="mirror")
+        for axis in range(3):
+            sl = [slice(None)] * 3
+            sl[axis] = np.r_[0:3, -3:0]
+            coef[tuple(sl)] = 0.0
+        self.node_counts["fine_nodes"] = int(d.size)
+        self.node_counts["fine_nonzero"] = int(np.count_nonzero(d))
+        return coef.astype(np.float32), flo
 
     def _cell_lower_bounds(self, csr: tuple, lo: np.ndarray) -> np.ndarray:
         """Per listed cell, a lower bound of its distance to the surface [m] (cheap skip test)."""
@@ -447,7 +531,7 @@ class FastGravity(BatchKernelGravity):
 
     def _precompute(
         self, progress: Callable[[int, int], None] | None
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, tuple, tuple | None]:
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, tuple, tuple | None, tuple | None]:
         from scipy.ndimage import label, spline_filter
         from scipy.spatial import cKDTree
 
@@ -530,10 +614,21 @@ class FastGravity(BatchKernelGravity):
             "total": n**3,
         }
         nsl = None
+        fine = None
         if self._ns_geom is not None:
-            # Smooth remainder U - C on the grid; C is added back at evaluation.
-            u -= self._near_correction_nodes(pts)
-            nsl = self._near_cells(n, lo)
+            # Smooth remainder U - C on the grid. Without the fine layer C is the evaluation
+            # correction, added back at run time; with it, C uses wider windows (C_coarse) and
+            # the fine layer carries C_coarse - C_fine, so that spline + fine spline + C_fine
+            # is the field and only C_fine (fewer facets) is evaluated.
+            geom_c = self._ns_geom if self._ns_coarse is None else self._ns_coarse
+            lists_c = self._near_cells(n, lo, geom_c)
+            u -= self._cell_correction(pts, lo, lists_c, geom_c)
+            nsl = lists_c if self._ns_coarse is None else self._near_cells(n, lo, self._ns_geom)
+            cnt = np.diff(nsl[1])
+            self.node_counts["near_cells"] = len(cnt)
+            self.node_counts["near_list_mean"] = float(cnt.mean()) if len(cnt) else 0.0
+            if self._ns_coarse is not None:
+                fine = self._fine_layer(lo, lists_c, nsl)
         coef = spline_filter(ug, order=3, mode="mirror")
         csr = (
             self._exact_cells(n, lo, tree)
@@ -544,7 +639,7 @@ class FastGravity(BatchKernelGravity):
                 np.zeros(0, dtype=np.int64),
             )
         )
-        return coef, lo, cc, ss, csr, nsl
+        return coef, lo, cc, ss, csr, nsl, fine
 
     def _exact_cells(self, n: int, lo: np.ndarray, tree: Any) -> tuple:
         """Per-cell lists of the facets within exact_below of some point of the cell (CSR)."""
@@ -578,6 +673,31 @@ class FastGravity(BatchKernelGravity):
         return ptr.reshape(n - 1, n - 1, n - 1), np.asarray(start, dtype=np.int64), flat
 
     # -- evaluation ----------------------------------------------------------------------------
+
+    def acceleration_potential(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(a (N,3) [m/s^2], U (N,) [m^2/s^2])`` at (N, 3) body-fixed points [m].
+
+        Batches of at least :data:`LOCALITY_SORT_MIN` points are evaluated in the order of
+        their grid cell (and put back in the caller's order), so that nearby points share the
+        cached grid coefficients and facet records; each point's result is independent of the
+        order (bit-identical).
+        """
+        p = self._points(points)
+        a = np.empty_like(p)
+        u = np.empty(len(p))
+        if len(p) < LOCALITY_SORT_MIN:
+            self.batch_kernel(p, self.kernel_data, a, u)
+            return a, u
+        lo, inv_h, n = self.kernel_data[1], self.kernel_data[2], self.kernel_data[0].shape[0]
+        ijk = np.clip(((p - lo) * inv_h).astype(np.int64), 0, n - 1)
+        order = np.argsort((ijk[:, 0] * n + ijk[:, 1]) * n + ijk[:, 2])
+        q = np.ascontiguousarray(p[order])
+        aq = np.empty_like(q)
+        uq = np.empty(len(q))
+        self.batch_kernel(q, self.kernel_data, aq, uq)
+        a[order] = aq
+        u[order] = uq
+        return a, u
 
     def error_stats(self, points: np.ndarray, reference: GravityModel) -> dict[str, Any]:
         """Relative acceleration error |a - a_ref| / |a_ref| at points against a reference."""

@@ -26,7 +26,7 @@ import pyarrow as pa
 
 from ejecta.config import ConfigError
 from ejecta.mission.attempt import COLUMNS, run_attempt
-from ejecta.mission.config import MissionScenario, scenario_from_dict
+from ejecta.mission.config import CampaignConfig, MissionScenario, scenario_from_dict
 from ejecta.mission.context import get_context
 from ejecta.mission.status import CampaignStatus
 from ejecta.progress import ProgressBar
@@ -257,29 +257,10 @@ def run_campaign(
     command : str
         Recorded in the manifest.
     """
-    import dask
-    from dask.distributed import as_completed
-
-    from ejecta.parallel import dask_client
-
     out_dir = Path(out_dir)
     if scheduler is None and workers < 1:
         raise ValueError(f"--workers must be >= 1, got {workers}")
-    if resume:
-        if not (out_dir / MANIFEST_NAME).is_file():
-            raise ConfigError(f"--resume: no {MANIFEST_NAME} in {out_dir}")
-        stored = scenario_from_dict(read_campaign_manifest(out_dir, option="--resume")["config"])
-        if scenario is not None and scenario.model_dump() != stored.model_dump():
-            raise ConfigError(f"--resume: the scenario differs from the one in {out_dir}")
-        scenario = stored
-    elif scenario is None:
-        raise ConfigError("a scenario is required unless resuming")
-    elif (out_dir / ATTEMPTS_NAME).exists() and done_batches(out_dir):
-        raise ConfigError(
-            f"{out_dir} already holds a campaign; use --resume {out_dir} or a new --out"
-        )
-    else:
-        check_out_dir(out_dir, command)
+    scenario = _campaign_scenario(scenario, out_dir, resume, command)
     sources = preflight(scenario)
     if scheduler is not None and not resume:
         from ejecta.parallel import connect
@@ -312,46 +293,13 @@ def run_campaign(
     write_manifest(out_dir, seed=camp.seed, config=config, command=command, extra=manifest_extra)
     n0, ok0 = count_attempts(out_dir)
     bar = _Progress(progress, camp.events, n0, ok0)
-    scen_json = json.dumps(config)
-    written = 0
-    stopped = False
-    # generous timeouts: on a loaded machine workers start slowly (numba caches, shape tables),
-    # and a worker lost mid-run must not fail the campaign: its batches are simply re-run
-    timeouts = {
-        "distributed.comm.timeouts.connect": "120s",
-        "distributed.comm.timeouts.tcp": "300s",
-        "distributed.scheduler.allowed-failures": 6,
-    }
+    written, stopped = 0, False
     try:
         if todo:
-            with dask.config.set(timeouts), dask_client(workers, scheduler) as client:
-                futures = [
-                    client.submit(
-                        run_batch,
-                        scen_json,
-                        b,
-                        camp.batch_size,
-                        camp.events,
-                        key=f"mission-batch-{camp.seed}-{b}-{time.time_ns()}",
-                        pure=False,
-                        retries=2,
-                    )
-                    for b in todo
-                ]
-                index = {f.key: b for f, b in zip(futures, todo, strict=True)}
-                for fut in as_completed(futures):
-                    b = index[fut.key]
-                    table = fut.result()
-                    write_table(table, part_path(out_dir, b))
-                    written += 1
-                    bar.advance(table.num_rows, int(np.sum(table.column("success").to_numpy())))
-                    if on_batch is not None:
-                        on_batch(b, client)
-                    if max_batches is not None and written >= max_batches:
-                        stopped = True
-                        for f in futures:
-                            f.cancel()
-                        break
+            written, stopped = _run_batches(
+                todo, json.dumps(config), camp, out_dir, workers, scheduler, bar, on_batch,
+                max_batches,
+            )  # fmt: skip
     except BaseException as err:
         # the manifest says what happened; the batches already written stay and resume
         interrupted = isinstance(err, KeyboardInterrupt)
@@ -369,3 +317,81 @@ def run_campaign(
     )
     n, ok = manifest_extra["n_attempts_written"], manifest_extra["n_success"]
     return CampaignResult(out_dir, n, ok, written, len(done), time.perf_counter() - t0)
+
+
+def _campaign_scenario(
+    scenario: MissionScenario | None, out_dir: Path, resume: bool, command: str
+) -> MissionScenario:
+    """The scenario to run: with ``resume`` the manifest's (a given one must equal it); else
+    the given one, in a folder that holds no campaign yet."""
+    if resume:
+        if not (out_dir / MANIFEST_NAME).is_file():
+            raise ConfigError(f"--resume: no {MANIFEST_NAME} in {out_dir}")
+        stored = scenario_from_dict(read_campaign_manifest(out_dir, option="--resume")["config"])
+        if scenario is not None and scenario.model_dump() != stored.model_dump():
+            raise ConfigError(f"--resume: the scenario differs from the one in {out_dir}")
+        return stored
+    if scenario is None:
+        raise ConfigError("a scenario is required unless resuming")
+    if (out_dir / ATTEMPTS_NAME).exists() and done_batches(out_dir):
+        raise ConfigError(
+            f"{out_dir} already holds a campaign; use --resume {out_dir} or a new --out"
+        )
+    check_out_dir(out_dir, command)
+    return scenario
+
+
+def _run_batches(
+    todo: list[int],
+    scen_json: str,
+    camp: CampaignConfig,
+    out_dir: Path,
+    workers: int,
+    scheduler: str | None,
+    bar: _Progress,
+    on_batch: Callable[[int, Any], None] | None,
+    max_batches: int | None,
+) -> tuple[int, bool]:
+    """Submit the batches ``todo`` to dask and write each table as it completes. Returns the
+    batches written and whether ``max_batches`` stopped the run."""
+    import dask
+    from dask.distributed import as_completed
+
+    from ejecta.parallel import dask_client
+
+    written = 0
+    # generous timeouts: on a loaded machine workers start slowly (numba caches, shape tables),
+    # and a worker lost mid-run must not fail the campaign: its batches are simply re-run
+    timeouts = {
+        "distributed.comm.timeouts.connect": "120s",
+        "distributed.comm.timeouts.tcp": "300s",
+        "distributed.scheduler.allowed-failures": 6,
+    }
+    with dask.config.set(timeouts), dask_client(workers, scheduler) as client:
+        futures = [
+            client.submit(
+                run_batch,
+                scen_json,
+                b,
+                camp.batch_size,
+                camp.events,
+                key=f"mission-batch-{camp.seed}-{b}-{time.time_ns()}",
+                pure=False,
+                retries=2,
+            )
+            for b in todo
+        ]
+        index = {f.key: b for f, b in zip(futures, todo, strict=True)}
+        for fut in as_completed(futures):
+            b = index[fut.key]
+            table = fut.result()
+            write_table(table, part_path(out_dir, b))
+            written += 1
+            bar.advance(table.num_rows, int(np.sum(table.column("success").to_numpy())))
+            if on_batch is not None:
+                on_batch(b, client)
+            if max_batches is not None and written >= max_batches:
+                for f in futures:
+                    f.cancel()
+                return written, True
+    return written, False

@@ -96,7 +96,9 @@ class FleetConfig(StrictModel):
         description="grappler family members carried (ejecta.grappler.designs.FAMILY names), "
         "daughter k carries grapplers[k % len]; the scheduler sends only a daughter whose member "
         "covers the estimated diameter, and a member sent to a rock outside its measured range "
-        "fails. Empty = every daughter carries the whole family, its mass inside dry_mass_kg",
+        "fails. Empty = every daughter carries the whole family, its mass inside dry_mass_kg: "
+        "an idealised bound, not flyable (one stowed member fills the 10 cm face, "
+        "ejecta.grappler.stowage); the design search offers only flyable sets",
     )
     turnaround_s: float = Field(3600.0, ge=0.0, description="dock-to-ready time [s]")
     dry_mass_kg: float = Field(

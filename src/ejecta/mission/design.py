@@ -49,15 +49,20 @@ WEEK_DAYS = 7.0
 #: assumption of the design space, like the grappler mass model).
 BUS_MASS_KG = 1.0
 
-#: Grappler options: the family members a fleet carries, daughter k takes member k mod n.
-#: ``all`` = every daughter carries the whole family (its mass on every daughter).
+#: Grappler options: the family members a fleet carries, daughter k takes member k mod n (one
+#: member a daughter: a member fills the 10 cm face when stowed, :mod:`ejecta.grappler.stowage`).
+#: Only flyable members are offered: each fits the face, the height allowance and 25 % of the
+#: 1 kg bus; ``xl`` (0.28 kg) needs a 1.12 kg bus and is not offered. Repeats weight the fleet
+#: towards the common sizes (``paper``: ~75 % of contacts are 1-2 cm, member ``s``).
 GRAPPLER_SETS: dict[str, tuple[str, ...]] = {
     "s": ("s",),
     "s+m": ("s", "m"),
+    "s+s+m": ("s", "s", "m"),
     "xs+s+m": ("xs", "s", "m"),
+    "xs+s+s+m": ("xs", "s", "s", "m"),
     "s+m+l": ("s", "m", "l"),
-    "xs+s+m+l+xl": ("xs", "s", "m", "l", "xl"),
-    "all": (),
+    "s+s+m+l": ("s", "s", "m", "l"),
+    "xs+s+m+l": ("xs", "s", "m", "l"),
 }
 
 
@@ -158,8 +163,9 @@ def encode(values: dict[str, Any]) -> np.ndarray:
 
 def levers_of(scenario: MissionScenario) -> dict[str, Any]:
     """The lever values of a scenario as written (the incumbent a search starts from): its
-    fleet, orbits, camera (None = the reference camera), propellant, grappler set (empty =
-    ``all``), tracking and dispatch. Float levers are clipped to the search bounds."""
+    fleet, orbits, camera (None = the reference camera), propellant, grappler set (one of
+    :data:`GRAPPLER_SETS`, else ValueError naming ``fleet.grapplers``), tracking and dispatch.
+    Float levers are clipped to the search bounds."""
     from ejecta.mission.cameras import REFERENCE_CAMERA
 
     f, ms, tr = scenario.fleet, scenario.mothership, scenario.tracking
@@ -174,7 +180,7 @@ def levers_of(scenario: MissionScenario) -> dict[str, Any]:
         "mothership_orbit": ms.orbit,
         "camera": ms.camera or REFERENCE_CAMERA,
         "propellant_kg": f.propellant_kg,
-        "grapplers": sets.get(tuple(f.grapplers), "all"),
+        "grapplers": _grappler_set_name(f.grapplers, sets),
         "tracking_cadence_s": tr.cadence_s,
         "converge_pos_m": tr.converge_pos_m,
         "policy": scenario.days.policy,
@@ -189,6 +195,18 @@ def levers_of(scenario: MissionScenario) -> dict[str, Any]:
             v = int(min(max(int(v), lv.low), lv.high))
         out[lv.name] = v
     return out
+
+
+def _grappler_set_name(members: list[str], sets: dict[tuple[str, ...], str]) -> str:
+    """The lever value of a scenario's ``fleet.grapplers`` (an offered, flyable set)."""
+    try:
+        return sets[tuple(members)]
+    except KeyError:
+        offered = ", ".join(f"{list(v)}" for v in sets)
+        raise ValueError(
+            f"fleet.grapplers = {members} is not an offered flyable set (one member a daughter, "
+            f"xs/s/m/l; an empty list would put the whole family on every face): {offered}"
+        ) from None
 
 
 def design_overrides(values: dict[str, Any], base: MissionScenario) -> dict[str, Any]:
@@ -336,22 +354,22 @@ def choose(results: pd.DataFrame, target: float, max_fleet: int) -> tuple[pd.Ser
     ok = results[results["fleet_size"] <= max_fleet]
     if ok.empty:
         raise ValueError(f"no evaluated design has at most {max_fleet} daughters")
-    sure = ok[ok["samples_per_week_lo"] >= target]
-    if not sure.empty:
-        row = _lightest_first(sure)
-        why = (
+    tiers = (
+        (
+            "samples_per_week_lo",
             f"the lightest design with <= {max_fleet} daughters whose 95 % lower bound reaches "
-            f"{target:g} samples/week"
-        )
-        return row.iloc[0], why
-    mean_ok = ok[ok["samples_per_week"] >= target]
-    if not mean_ok.empty:
-        row = _lightest_first(mean_ok)
-        why = (
+            f"{target:g} samples/week",
+        ),
+        (
+            "samples_per_week",
             f"no design's lower bound reaches {target:g}/week: the lightest design with <= "
-            f"{max_fleet} daughters whose mean does"
-        )
-        return row.iloc[0], why
+            f"{max_fleet} daughters whose mean does",
+        ),
+    )
+    for column, why in tiers:
+        reach = ok[ok[column] >= target]
+        if not reach.empty:
+            return _lightest_first(reach).iloc[0], why
     row = _most_first(ok)
     why = f"no design reaches {target:g}/week: the one with most samples/week"
     return row.iloc[0], why

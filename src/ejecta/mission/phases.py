@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ejecta import dynamics
+from ejecta.config import apply_overrides
 from ejecta.environment.observation import observe
 from ejecta.grappler.designs import default_design_for, get_design
 from ejecta.lambert import STATUS_OK
@@ -69,12 +70,30 @@ def circular_orbit_state(
     """
     if radius <= 0:
         raise ValueError(f"radius must be > 0 m, got {radius}")
+    e1, e2 = orbit_plane_axes(normal)
+    return circular_state(radius, np.sqrt(mu / radius**3), e1, e2, phase0, t)
+
+
+def orbit_plane_axes(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unit axes ``(e1, e2)`` of the plane with normal ``normal`` (normalised here): ``e1`` from
+    the inertial +z (or +x for a near-polar normal) crossed with the normal, ``e2 = n x e1``."""
     normal = np.asarray(normal, dtype=float) / np.linalg.norm(normal)
     ref = np.array([0.0, 0.0, 1.0]) if abs(normal[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
     e1 = np.cross(ref, normal)
     e1 /= np.linalg.norm(e1)
-    e2 = np.cross(normal, e1)
-    n = np.sqrt(mu / radius**3)
+    return e1, np.cross(normal, e1)
+
+
+def circular_state(
+    radius: float,
+    n: float,
+    e1: np.ndarray,
+    e2: np.ndarray,
+    phase0: float,
+    t: float | np.ndarray,
+) -> np.ndarray:
+    """State (..., 6) [m, m/s] at ``t`` [s] on the circle of ``radius`` [m] spanned by
+    ``e1`` / ``e2`` (:func:`orbit_plane_axes`), mean motion ``n`` [rad/s], phase ``phase0``."""
     u = phase0 + n * np.asarray(t, dtype=float)
     cu, su = np.cos(u)[..., None], np.sin(u)[..., None]
     r = radius * (cu * e1 + su * e2)
@@ -594,6 +613,11 @@ def track(
     )
 
 
+class NavigationLost(RuntimeError):
+    """The daughter's filter lost the track during a sortie (:func:`navigate`); the attempt
+    ends with "filter not converged"."""
+
+
 def navigate(
     ctx: MissionContext,
     nav: NavState,
@@ -624,6 +648,10 @@ def navigate(
         rng,
         cfg.converge_pos_m,
     )
+    if res.filter.lost:
+        # the on-board filter declared itself lost (its own health check): no decision may use
+        # its estimate, and its covariance is no prior for the next leg
+        raise NavigationLost(f"{res.filter.status} at t = {res.filter.t_lost:.0f} s")
     x = np.asarray(res.filter.x)[-1]
     P = np.asarray(res.filter.P)[-1]
     if not np.isfinite(x).all():
@@ -810,7 +838,7 @@ def terminal_approach(
         spin_axis_true=spin_axis,
         spin_rate_rad_s=spin_rate,
         mass=term_mod.CraftMass(mass.dry_kg, mass.propellant_kg, mass.sample_kg),
-        cfg=cfg.model_copy(update={"failed_thruster": failed}),
+        cfg=apply_overrides(cfg, {"failed_thruster": failed}, "failed thruster"),
         accel_fn=accel_function(ctx),
         rng=rng,
     )
@@ -932,8 +960,8 @@ def return_transfer(
             break
     if k < 0 and via_waypoint:
         return _return_via_waypoint(
-            ctx, craft_true, est, t0, cfg, guid, trk_cfg, mass, rng, handover_s, failed,
-            dt_sample, need,
+            ctx, craft_true, est, t0, need, cfg=cfg, guid=guid, trk_cfg=trk_cfg, mass=mass,
+            rng=rng, handover_s=handover_s, failed=failed, dt_sample=dt_sample,
         )  # fmt: skip
     if k < 0:
         return Return(PhaseStatus.INFEASIBLE, t_depart=t0)
@@ -978,6 +1006,8 @@ def _return_via_waypoint(
     craft_true: np.ndarray,
     est: np.ndarray,
     t0: float,
+    need: float,
+    *,
     cfg: ReturnConfig,
     guid: GuidanceConfig,
     trk_cfg: TrackingConfig,
@@ -986,11 +1016,11 @@ def _return_via_waypoint(
     handover_s: float,
     failed: int,
     dt_sample: float,
-    need: float,
 ) -> Return:
     """First leg of a two-leg return: climb to ``R_ms * r_hat`` (the mothership's orbit radius
-    above the craft's estimated position) on the cheapest clear arc, then the direct transfer
-    from there (:func:`return_transfer` with ``via_waypoint=False``)."""
+    above the craft's estimated position) on the cheapest arc whose clearance is at least
+    ``need`` [m], then the direct transfer from there (:func:`return_transfer` with
+    ``via_waypoint=False``); the keywords as in :func:`return_transfer`."""
     R = ctx.scenario.mothership.orbit_radius_m
     wp = est[:3] / np.linalg.norm(est[:3]) * R
     tof = np.linspace(cfg.tof_min_s, 0.5 * cfg.tof_max_s, cfg.n_tof)
@@ -1077,7 +1107,7 @@ def dock(
         target_cov=np.diag([1e-6] * 3 + [1e-10] * 3),
         port_axis=docking_port_axis(ms0),
         mass=term_mod.CraftMass(mass.dry_kg, mass.propellant_kg, mass.sample_kg),
-        cfg=cfg.model_copy(update={"failed_thruster": failed}),
+        cfg=apply_overrides(cfg, {"failed_thruster": failed}, "failed thruster"),
         accel_fn=accel_function(ctx),
         rng=rng,
     )

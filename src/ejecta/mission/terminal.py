@@ -103,6 +103,7 @@ import numpy as np
 from pydantic import Field, field_validator, model_validator
 
 from ejecta.config import StrictModel
+from ejecta.mission import terminal_args as tka
 from ejecta.mission import terminal_kernels as tk
 from ejecta.thrusters import (
     load_default_layout,
@@ -322,14 +323,11 @@ def tsiolkovsky_propellant(m0_kg: float, dv_m_s: float, isp_s: float) -> float:
 # ----------------------------------------------------------------------------- actuation setup
 @dataclass(frozen=True)
 class _Actuation:
-    W: np.ndarray
-    f_nom: np.ndarray
-    act_idx: np.ndarray
-    a_act: np.ndarray
-    wscale: np.ndarray
-    c_lp: np.ndarray
-    pinv: np.ndarray
-    nullv: np.ndarray
+    """A layout's thrusters and allocator data (``f_true`` nominal: the run draws its own),
+    the allocator kind (0: lp, 1: pinv_null), the worst-direction force capability [N] and the
+    number of thrusters."""
+
+    thrusters: tka.Thrusters
     kind: int
     force_cap_n: float
     n: int
@@ -381,15 +379,13 @@ def _actuation(cfg: TerminalConfig) -> _Actuation:
         )
         if ok:
             cap = min(cap, big * scale)
+    f_nom = layout.max_thrust.copy()
+    thrusters = tka.Thrusters(
+        np.ascontiguousarray(layout.wrench_matrix()), f_nom, f_nom, act_idx, a_act, wscale, c_lp,
+        pinv, nullv,
+    )  # fmt: skip
     act = _Actuation(
-        W=np.ascontiguousarray(layout.wrench_matrix()),
-        f_nom=layout.max_thrust.copy(),
-        act_idx=act_idx,
-        a_act=a_act,
-        wscale=wscale,
-        c_lp=c_lp,
-        pinv=pinv,
-        nullv=nullv,
+        thrusters=thrusters,
         kind=kind,
         force_cap_n=float(cap),
         n=n,
@@ -583,12 +579,60 @@ def _run(
     gate: float,
     contact: float,
 ) -> TerminalResult:
+    """The closed loop of :func:`simulate_terminal` and :func:`simulate_docking` (``kind``):
+    set up the estimate, attitude, gravity models and leg-1 timing, then fly the chunks."""
     act = _actuation(cfg)
-    dt = cfg.control_period_s
-    m0 = mass.total_kg
     if mass.propellant_kg <= 0:
         return _failed(f"{kind} propellant exhausted", t0_s, 0.0, craft_true, act, cfg)
-    # relative estimate (target - craft) and its covariance
+    xe, P = _relative_prior(target_est, target_cov, craft_est, craft_cov, cross_cov)
+    side = 1.0
+    if side_free and float(axis_est @ -xe[:3]) < 0:
+        side = -1.0
+    h = side * axis_est
+    q_ref = _pointing_quat(-h)
+    if attitude0 is None:
+        q0, w0 = q_ref.copy(), np.zeros(3)
+    else:
+        q0 = attitude0[:4] / np.linalg.norm(attitude0[:4])
+        w0 = attitude0[4:7].copy()
+    grav = _gravity_models(cfg, accel_fn, t0_s, target_true_fn, target_est)
+    gd0 = _onboard_gravity0(grav, accel_fn, t0_s, craft_est, target_est)
+    legs = _plan_legs(cfg, act, mass, t0_s, xe, gd0, h, closing, gate, contact)
+    prm = _parameters(cfg, legs, act, mass, grav, craft_est[:3] - craft_true[:3])
+    f_nom = act.thrusters.f_nom
+    f_true = f_nom * np.maximum(1.0 + cfg.thrust_sigma_frac * rng.standard_normal(act.n), 0.0)
+    if cfg.failed_thruster >= 0:
+        f_true[cfg.failed_thruster] = 0.0
+    bias = cfg.centroid_sigma_m * rng.standard_normal(3) if centroid else np.zeros(3)
+    thr = act.thrusters._replace(f_true=f_true)
+    app = tka.Approach(
+        np.asarray(cfg.inertia_kg_m2, dtype=float), q_ref, h, axis_true, spin_vec, bias
+    )
+    acc = np.zeros(tk.A_N)
+    acc[tk.A_T] = t0_s
+    acc[tk.A_DPREV] = np.nan
+    st = tka.LoopState(
+        y=np.concatenate((craft_true, q0, w0, [mass.total_kg])),
+        xe=xe,
+        P=P,
+        carry=np.zeros(act.n),
+        acc=acc,
+        out=np.full(tk.O_N, np.nan),
+        ws=np.zeros(43),
+        wsi=np.zeros(6 + thr.a_act.shape[1], dtype=np.int64),
+    )
+    status, history = _fly_chunks(st, thr, app, prm, legs, grav, cfg, accel_fn, target_true_fn, rng)
+    return _result(kind, status, st, legs, history, cfg, axis_est)
+
+
+def _relative_prior(
+    target_est: np.ndarray,
+    target_cov: np.ndarray,
+    craft_est: np.ndarray,
+    craft_cov: np.ndarray,
+    cross_cov: np.ndarray | None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Relative estimate (target - craft) (6,) and its covariance (6, 6)."""
     xe = target_est - craft_est
     P = target_cov + craft_cov
     if cross_cov is not None:
@@ -599,50 +643,116 @@ def _run(
                 "cross_cov makes the relative covariance target_cov + craft_cov - cross_cov - "
                 "cross_cov^T indefinite"
             )
-    p_est = -xe[:3]
-    side = 1.0
-    if side_free and float(axis_est @ p_est) < 0:
-        side = -1.0
-    h = side * axis_est
-    q_ref = _pointing_quat(-h)
-    if attitude0 is None:
-        q0, w0 = q_ref.copy(), np.zeros(3)
-    else:
-        q0 = attitude0[:4] / np.linalg.norm(attitude0[:4])
-        w0 = attitude0[4:7].copy()
-    a_cap = cfg.accel_fraction * act.force_cap_n / m0
+    return xe, P
+
+
+@dataclass
+class _Gravity:
+    """The differential-gravity models (see ``TerminalConfig.differential_gravity``): point
+    mass (``pm``) with GM [m^3/s^2] for the truth and the on-board model, or the caller's field
+    sampled per chunk."""
+
+    pm: bool
+    mu_true: float = np.nan
+    mu_est: float = np.nan
+
+
+def _gravity_models(
+    cfg: TerminalConfig,
+    accel_fn: AccelFn,
+    t0_s: float,
+    target_true_fn: StateFn,
+    target_est: np.ndarray,
+) -> _Gravity:
+    """The point-mass GMs, given or fitted to ``accel_fn`` at the target at ``t0_s`` (truth at
+    the true position, the on-board model at the estimated one)."""
+    if cfg.differential_gravity != "point_mass":
+        return _Gravity(False)
+    if cfg.point_mass_gm_m3_s2 is not None:
+        return _Gravity(True, cfg.point_mass_gm_m3_s2, cfg.point_mass_gm_m3_s2)
+    mu_true = _fit_mu(accel_fn, t0_s, _state("target_true_fn", target_true_fn, t0_s)[:3])
+    return _Gravity(True, mu_true, _fit_mu(accel_fn, t0_s, target_est[:3]))
+
+
+@dataclass
+class _Legs:
+    """Timing of the two legs and what leg 1's re-plan needs: the gate's relative position
+    ``p_gate`` [m] and velocity ``u_gate`` [m/s], the acceleration cap ``a_cap`` [m/s^2]."""
+
+    t0_s: float
+    t1: float  # end of leg 1 [s]
+    tgo2: float  # leg 2's planned duration [s]
+    p_gate: np.ndarray
+    u_gate: np.ndarray
+    a_cap: float
+    gate: float
+    contact: float
+    closing: float
+    v_gate: float
+    n_replan: int = 0
+
+    @property
+    def t2(self) -> float:
+        """Planned contact [s]."""
+        return self.t1 + self.tgo2
+
+
+def _onboard_gravity0(
+    grav: _Gravity,
+    accel_fn: AccelFn,
+    t0_s: float,
+    craft_est: np.ndarray,
+    target_est: np.ndarray,
+) -> np.ndarray:
+    """The on-board model of the craft-minus-target gravity [m/s^2] at the estimated positions
+    at ``t0_s``."""
+    if grav.pm:
+        return tk.pm_diff(grav.mu_est, craft_est[:3].copy(), target_est[:3].copy())
+    return np.asarray(accel_fn(t0_s, craft_est[:3]), dtype=float) - np.asarray(
+        accel_fn(t0_s, target_est[:3]), dtype=float
+    )
+
+
+def _plan_legs(
+    cfg: TerminalConfig,
+    act: _Actuation,
+    mass: CraftMass,
+    t0_s: float,
+    xe: np.ndarray,
+    gd0: np.ndarray,
+    h: np.ndarray,
+    closing: float,
+    gate: float,
+    contact: float,
+) -> _Legs:
+    """Leg 2 from the glideslope; leg 1's time-to-go by :func:`choose_tgo` on the estimate
+    ``xe`` with the on-board differential gravity ``gd0``; ``h`` the approach axis."""
+    a_cap = cfg.accel_fraction * act.force_cap_n / mass.total_kg
     k_gs = cfg.glideslope_rate_s
     span = gate - contact
     v_gate = closing + k_gs * max(0.0, span - cfg.glideslope_final_m)
     tgo2 = float(tk.glide_tgo(span, closing, k_gs, cfg.glideslope_final_m))
-    # differential gravity models (truth / on-board): see TerminalConfig.differential_gravity
-    pm = cfg.differential_gravity == "point_mass"
-    if pm and cfg.point_mass_gm_m3_s2 is not None:
-        mu_true = mu_est = cfg.point_mass_gm_m3_s2
-    elif pm:
-        mu_true = _fit_mu(accel_fn, t0_s, _state("target_true_fn", target_true_fn, t0_s)[:3])
-        mu_est = _fit_mu(accel_fn, t0_s, target_est[:3])
-    if pm:
-        gd0 = tk.pm_diff(mu_est, craft_est[:3].copy(), target_est[:3].copy())
-    else:
-        gd0 = np.asarray(accel_fn(t0_s, craft_est[:3]), dtype=float) - np.asarray(
-            accel_fn(t0_s, target_est[:3]), dtype=float
-        )  # on-board model at the estimated positions
+    p_gate, u_gate = h * gate, -h * v_gate
     tgo1 = choose_tgo(
-        p_est,
-        -xe[3:],
-        h * gate,
-        -h * v_gate,
-        a_cap,
-        cfg.tgo_min_s,
+        -xe[:3], -xe[3:], p_gate, u_gate, a_cap, cfg.tgo_min_s,
         max(cfg.tgo_min_s, cfg.max_duration_s - tgo2 - 2 * cfg.coast_time_s),
-        cfg.time_weight_m_s_per_s,
-        gd=gd0,
-    )
-    t1 = t0_s + tgo1
-    t2 = t1 + tgo2
+        cfg.time_weight_m_s_per_s, gd=gd0,
+    )  # fmt: skip
+    return _Legs(t0_s, t0_s + tgo1, tgo2, p_gate, u_gate, a_cap, gate, contact, closing, v_gate)
+
+
+def _parameters(
+    cfg: TerminalConfig,
+    legs: _Legs,
+    act: _Actuation,
+    mass: CraftMass,
+    grav: _Gravity,
+    nav_err: np.ndarray,
+) -> np.ndarray:
+    """The kernel's float parameter vector (``terminal_kernels.P_*``); ``P_DT``, ``P_WATT``,
+    ``P_GD`` and the leg times are updated per chunk."""
     prm = np.zeros(tk.P_NPRM)
-    prm[tk.P_DT] = dt
+    prm[tk.P_DT] = cfg.control_period_s
     prm[tk.P_C] = cfg.isp_s * G0
     prm[tk.P_TMIN] = cfg.min_impulse_bit_n_s / cfg.max_thrust_n
     prm[tk.P_SIGB] = cfg.bearing_sigma_rad
@@ -653,46 +763,53 @@ def _run(
     prm[tk.P_THRSIG] = cfg.thrust_sigma_frac
     prm[tk.P_WATT] = cfg.att_bandwidth_rad_s
     prm[tk.P_ZATT] = cfg.att_damping
-    prm[tk.P_DGATE] = gate
-    prm[tk.P_DCONT] = contact
-    prm[tk.P_VCLOSE] = closing
-    prm[tk.P_GSK] = k_gs
-    prm[tk.P_VGATE] = v_gate
+    prm[tk.P_DGATE] = legs.gate
+    prm[tk.P_DCONT] = legs.contact
+    prm[tk.P_VCLOSE] = legs.closing
+    prm[tk.P_GSK] = cfg.glideslope_rate_s
+    prm[tk.P_VGATE] = legs.v_gate
     prm[tk.P_GSL] = cfg.glideslope_final_m
-    prm[tk.P_T1] = t1
-    prm[tk.P_T2] = t2
+    prm[tk.P_T1] = legs.t1
+    prm[tk.P_T2] = legs.t2
     prm[tk.P_TCOAST] = cfg.coast_time_s
-    prm[tk.P_MMIN] = m0 - mass.propellant_kg
+    prm[tk.P_MMIN] = mass.total_kg - mass.propellant_kg
     prm[tk.P_MISS] = cfg.miss_radius_m
-    prm[tk.P_ACAP] = a_cap
+    prm[tk.P_ACAP] = legs.a_cap
     prm[tk.P_ALLOC] = float(act.kind)
-    f_true = act.f_nom * np.maximum(1.0 + cfg.thrust_sigma_frac * rng.standard_normal(act.n), 0.0)
-    if cfg.failed_thruster >= 0:
-        f_true[cfg.failed_thruster] = 0.0
-    bias = cfg.centroid_sigma_m * rng.standard_normal(3) if centroid else np.zeros(3)
-    nav_err = craft_est[:3] - craft_true[:3]
-    g_diff = np.zeros(3)
-    if pm:
-        prm[tk.P_MU] = mu_true
-        prm[tk.P_MU_EST] = mu_est
+    if grav.pm:
+        prm[tk.P_MU] = grav.mu_true
+        prm[tk.P_MU_EST] = grav.mu_est
     prm[tk.P_NAV : tk.P_NAV + 3] = nav_err
-    n_replan = 0
-    ws = np.zeros(43)
-    wsi = np.zeros(6 + act.a_act.shape[1], dtype=np.int64)
-    y = np.concatenate((craft_true, q0, w0, [m0]))
-    carry = np.zeros(act.n)
-    acc = np.zeros(tk.A_N)
-    acc[tk.A_T] = t0_s
-    acc[tk.A_DPREV] = np.nan
-    out = np.full(tk.O_N, np.nan)
-    J = np.asarray(cfg.inertia_kg_m2, dtype=float)
+    return prm
+
+
+def _fly_chunks(
+    st: tka.LoopState,
+    thr: tka.Thrusters,
+    app: tka.Approach,
+    prm: np.ndarray,
+    legs: _Legs,
+    grav: _Gravity,
+    cfg: TerminalConfig,
+    accel_fn: AccelFn,
+    target_true_fn: StateFn,
+    rng: np.random.Generator,
+) -> tuple[int, dict | None]:
+    """The chunks of ``gravity_step_s`` up to ``max_duration_s`` or a final status: per chunk
+    the target's truth at its ends, the differential gravity, leg 1's re-plan, the control
+    period, then :func:`~ejecta.mission.terminal_kernels.run_chunk`. Returns the kernel's
+    status and the history (``None`` unless ``cfg.record_history``)."""
     step = cfg.gravity_step_s
     n_chunks = int(np.ceil(cfg.max_duration_s / step - 1e-9))
-    grid = t0_s + step * np.arange(n_chunks + 1)
+    grid = legs.t0_s + step * np.arange(n_chunks + 1)
     tgt_grid = _sample_target(target_true_fn, grid)
     hist_rows: list[np.ndarray] = []
     status = tk.RUNNING
-    tg1 = tgt_grid[0] if tgt_grid is not None else _state("target_true_fn", target_true_fn, t0_s)
+    st_t, thr_t, app_t = tuple(st), tuple(thr), tuple(app)  # see run_chunk
+    g_diff = np.zeros(3)
+    tg1 = (
+        tgt_grid[0] if tgt_grid is not None else _state("target_true_fn", target_true_fn, legs.t0_s)
+    )
     for c in range(n_chunks):
         tc0, tc1 = grid[c], grid[c + 1]
         tg0 = tg1
@@ -701,72 +818,116 @@ def _run(
             if tgt_grid is not None
             else _state("target_true_fn", target_true_fn, tc1)
         )
-        # differential gravity: the caller's field sampled per chunk, or its point-mass fit
-        # evaluated in the kernel every period (truth at the true positions, the on-board model
-        # at the estimated ones; own navigation error held at its hand-over value)
-        if not pm:
-            r_c_est = y[:3] + nav_err
-            g_diff = np.asarray(accel_fn(tc0, y[:3].copy()), dtype=float) - np.asarray(
-                accel_fn(tc0, tg0[:3].copy()), dtype=float
-            )
-            gd = np.asarray(accel_fn(tc0, r_c_est), dtype=float) - np.asarray(
-                accel_fn(tc0, r_c_est + xe[:3]), dtype=float
-            )
-            prm[tk.P_GD : tk.P_GD + 3] = gd
-        # feasibility re-plan of leg 1 on the current estimate: when the remaining open-loop
-        # ZEM/ZEV arc would need more than the allowed acceleration (an estimate that jumped,
-        # e.g. at rangefinder acquisition), the gate time is pushed back
-        t_now = acc[tk.A_T]
-        if t_now < t1 - cfg.coast_time_s - step and n_replan < MAX_REPLANS:
-            t_left = t1 - t_now
-            if pm:
-                gd = tk.pm_diff(mu_est, y[:3] + nav_err, y[:3] + nav_err + xe[:3])
-            else:
-                gd = prm[tk.P_GD : tk.P_GD + 3].copy()
-            if tk.peak_accel(-xe[:3], -xe[3:], h * gate, -h * v_gate, gd, t_left) > a_cap:
-                t_new = choose_tgo(
-                    -xe[:3], -xe[3:], h * gate, -h * v_gate, a_cap, t_left,
-                    max(t_left, t0_s + cfg.max_duration_s - tgo2 - 2 * cfg.coast_time_s - t_now),
-                    cfg.time_weight_m_s_per_s, gd=gd,
-                )  # fmt: skip
-                if t_new > t_left:
-                    t1 = t_now + t_new
-                    t2 = t1 + tgo2
-                    prm[tk.P_T1] = t1
-                    prm[tk.P_T2] = t2
-                    n_replan += 1
-        far = math.sqrt(xe[0] ** 2 + xe[1] ** 2 + xe[2] ** 2) > cfg.far_range_m and (
-            t_now < t1 - 2 * step
-        )
-        dt = cfg.far_control_period_s if far else cfg.control_period_s
-        prm[tk.P_DT] = dt
-        prm[tk.P_WATT] = min(cfg.att_bandwidth_rad_s, ATT_BANDWIDTH_PERIOD / dt)
-        n_steps = int(round(step / dt))
+        if not grav.pm:
+            g_diff = _field_gravity(accel_fn, tc0, st, tg0, prm)
+        _replan_leg1(st, prm, legs, grav, cfg)
+        n_steps = _control_period(st, prm, legs, cfg)
         noise = rng.standard_normal((n_steps, 3))
         hist = np.zeros((n_steps if cfg.record_history else 0, tk.HIST_COLS))
-        steps_before = acc[tk.A_STEPS]
-        status = tk.run_chunk(
-            y, xe, P, carry, acc, out, hist, n_steps, tc0, tc1, tg0, tg1, g_diff, noise, bias,
-            act.W, act.f_nom, f_true, act.act_idx, act.a_act, act.wscale, act.c_lp, act.pinv,
-            act.nullv, J, q_ref, h, axis_true, spin_vec, prm, ws, wsi,
-        )  # fmt: skip
+        steps_before = st.acc[tk.A_STEPS]
+        # a terminal_args.Chunk, built as the plain tuple run_chunk takes
+        chunk = (n_steps, tc0, tc1, tg0, tg1, g_diff, noise, hist)
+        status = tk.run_chunk(st_t, chunk, thr_t, app_t, prm)
         if cfg.record_history:
-            hist_rows.append(hist[: int(acc[tk.A_STEPS] - steps_before)])
+            hist_rows.append(hist[: int(st.acc[tk.A_STEPS] - steps_before)])
         if status != tk.RUNNING:
             break
-    history = None
-    if cfg.record_history and hist_rows:
-        hh = np.vstack(hist_rows)
-        history = {
-            "t_s": hh[:, 0],
-            "rel_true_m": hh[:, 1:4],
-            "rel_est_m": hh[:, 4:7],
-            "mass_kg": hh[:, 7],
-            "leg": hh[:, 8].astype(int),
-            "accel_cmd_m_s2": hh[:, 9],
-            "att_err_rad": hh[:, 10],
-            "ranged": hh[:, 11].astype(bool),
-        }
+    history = _history(hist_rows) if cfg.record_history and hist_rows else None
+    return status, history
+
+
+def _field_gravity(
+    accel_fn: AccelFn, tc0: float, st: tka.LoopState, tg0: np.ndarray, prm: np.ndarray
+) -> np.ndarray:
+    """The caller's field sampled at the chunk start: the truth's craft-minus-target gravity
+    (returned) and the on-board model's at the estimated positions (into ``prm[P_GD]``; own
+    navigation error held at its hand-over value)."""
+    y, xe = st.y, st.xe
+    r_c_est = y[:3] + prm[tk.P_NAV : tk.P_NAV + 3]
+    g_diff = np.asarray(accel_fn(tc0, y[:3].copy()), dtype=float) - np.asarray(
+        accel_fn(tc0, tg0[:3].copy()), dtype=float
+    )
+    gd = np.asarray(accel_fn(tc0, r_c_est), dtype=float) - np.asarray(
+        accel_fn(tc0, r_c_est + xe[:3]), dtype=float
+    )
+    prm[tk.P_GD : tk.P_GD + 3] = gd
+    return g_diff
+
+
+def _replan_leg1(
+    st: tka.LoopState, prm: np.ndarray, legs: _Legs, grav: _Gravity, cfg: TerminalConfig
+) -> None:
+    """Feasibility re-plan of leg 1 on the current estimate: when the remaining open-loop
+    ZEM/ZEV arc would need more than the allowed acceleration (an estimate that jumped, e.g. at
+    rangefinder acquisition), the gate time is pushed back (at most ``MAX_REPLANS`` times)."""
+    t_now = st.acc[tk.A_T]
+    if not (
+        t_now < legs.t1 - cfg.coast_time_s - cfg.gravity_step_s and legs.n_replan < MAX_REPLANS
+    ):
+        return
+    y, xe = st.y, st.xe
+    nav_err = prm[tk.P_NAV : tk.P_NAV + 3]
+    t_left = legs.t1 - t_now
+    if grav.pm:
+        gd = tk.pm_diff(grav.mu_est, y[:3] + nav_err, y[:3] + nav_err + xe[:3])
+    else:
+        gd = prm[tk.P_GD : tk.P_GD + 3].copy()
+    if tk.peak_accel(-xe[:3], -xe[3:], legs.p_gate, legs.u_gate, gd, t_left) <= legs.a_cap:
+        return
+    t_max = legs.t0_s + cfg.max_duration_s - legs.tgo2 - 2 * cfg.coast_time_s - t_now
+    t_new = choose_tgo(
+        -xe[:3], -xe[3:], legs.p_gate, legs.u_gate, legs.a_cap, t_left, max(t_left, t_max),
+        cfg.time_weight_m_s_per_s, gd=gd,
+    )  # fmt: skip
+    if t_new > t_left:
+        legs.t1 = t_now + t_new
+        prm[tk.P_T1] = legs.t1
+        prm[tk.P_T2] = legs.t2
+        legs.n_replan += 1
+
+
+def _control_period(st: tka.LoopState, prm: np.ndarray, legs: _Legs, cfg: TerminalConfig) -> int:
+    """The chunk's control period (far or near, into ``prm[P_DT]``) and attitude bandwidth
+    (capped by the period, into ``prm[P_WATT]``); returns the periods in the chunk."""
+    xe = st.xe
+    step = cfg.gravity_step_s
+    far = math.sqrt(xe[0] ** 2 + xe[1] ** 2 + xe[2] ** 2) > cfg.far_range_m and (
+        st.acc[tk.A_T] < legs.t1 - 2 * step
+    )
+    dt = cfg.far_control_period_s if far else cfg.control_period_s
+    prm[tk.P_DT] = dt
+    prm[tk.P_WATT] = min(cfg.att_bandwidth_rad_s, ATT_BANDWIDTH_PERIOD / dt)
+    return int(round(step / dt))
+
+
+def _history(hist_rows: list[np.ndarray]) -> dict:
+    """The recorded history rows as named columns."""
+    hh = np.vstack(hist_rows)
+    return {
+        "t_s": hh[:, 0],
+        "rel_true_m": hh[:, 1:4],
+        "rel_est_m": hh[:, 4:7],
+        "mass_kg": hh[:, 7],
+        "leg": hh[:, 8].astype(int),
+        "accel_cmd_m_s2": hh[:, 9],
+        "att_err_rad": hh[:, 10],
+        "ranged": hh[:, 11].astype(bool),
+    }
+
+
+def _result(
+    kind: str,
+    status: int,
+    st: tka.LoopState,
+    legs: _Legs,
+    history: dict | None,
+    cfg: TerminalConfig,
+    axis_est: np.ndarray,
+) -> TerminalResult:
+    """The :class:`TerminalResult` of a finished loop: the contact state (contact or miss at
+    the contact plane), else the reason and the craft's state at the end."""
+    acc, out = st.acc, st.out
+    t0_s = legs.t0_s
     common = dict(
         dv_m_s=float(acc[tk.A_DV]),
         propellant_kg=float(acc[tk.A_PROP]),
@@ -774,14 +935,14 @@ def _run(
         failed_thruster=cfg.failed_thruster,
         n_alloc_fail=int(acc[tk.A_LPFAIL]),
         n_saturated=int(acc[tk.A_SAT]),
-        tgo_leg1_s=t1 - t0_s,
-        n_replans=n_replan,
+        tgo_leg1_s=legs.t1 - t0_s,
+        n_replans=legs.n_replan,
         n_steps=int(acc[tk.A_STEPS]),
         spin_axis_est=axis_est.copy(),
     )
     if status in (tk.CONTACT, tk.MISS) and np.isfinite(out[tk.O_LAT]):
         t_end = float(out[tk.O_T])
-        res = TerminalResult(
+        return TerminalResult(
             reached=status == tk.CONTACT,
             reason="" if status == tk.CONTACT else f"{kind} miss",
             contact_offset_m=float(out[tk.O_LAT]),
@@ -793,7 +954,6 @@ def _run(
             craft_state_end=out[tk.O_R : tk.O_R + 6].copy(),
             **common,
         )
-        return res
     reason = {
         tk.EXHAUSTED: f"{kind} propellant exhausted",
         tk.MISS: f"{kind} miss",
@@ -809,7 +969,7 @@ def _run(
         rel_spin_rad_s=np.nan,
         duration_s=t_end - t0_s,
         t_end_s=t_end,
-        craft_state_end=y[:6].copy(),
+        craft_state_end=st.y[:6].copy(),
         **common,
     )
 
@@ -825,18 +985,20 @@ def _failed(
 
 def _check_common(
     t0_s: float,
-    craft_true: object,
-    craft_est: object,
-    craft_cov: object,
-    target_est: object,
-    target_cov: object,
+    craft: tuple[object, object, object],
+    target: tuple[StateFn, object, object],
     mass: CraftMass,
     cfg: TerminalConfig,
     accel_fn: object,
-    target_true_fn: object,
     rng: object,
     attitude0: object,
-) -> tuple:
+    cross_cov: object,
+) -> dict:
+    """The inputs :func:`simulate_terminal` and :func:`simulate_docking` share, validated, as
+    :func:`_run`'s keywords; ``craft`` is ``(craft_true, craft_est, craft_cov)``, ``target``
+    ``(target_true_fn, target_est, target_cov)``."""
+    craft_true, craft_est, craft_cov = craft
+    target_true_fn, target_est, target_cov = target
     if not np.isfinite(t0_s):
         raise ValueError(f"t0_s must be finite, got {t0_s}")
     if not isinstance(cfg, TerminalConfig):
@@ -861,7 +1023,21 @@ def _check_common(
         raise ValueError("attitude0[:4] (quaternion) must be non-zero")
     if np.linalg.norm((te - ce)[:3]) <= 0:
         raise ValueError("target_est and craft_est positions coincide: no line of sight")
-    return ct, ce, cc, te, tc, a0
+    return dict(
+        t0_s=float(t0_s),
+        craft_true=ct,
+        craft_est=ce,
+        craft_cov=cc,
+        target_true_fn=target_true_fn,
+        target_est=te,
+        target_cov=tc,
+        mass=mass,
+        cfg=cfg,
+        accel_fn=accel_fn,
+        rng=rng,
+        attitude0=a0,
+        cross_cov=None if cross_cov is None else _vec("cross_cov", cross_cov, (6, 6)),
+    )
 
 
 def simulate_terminal(
@@ -909,9 +1085,9 @@ def simulate_terminal(
         ``reason`` is one of ``""``, ``"terminal propellant exhausted"``, ``"terminal timeout"``,
         ``"terminal miss"``.
     """
-    ct, ce, cc, te, tc, a0 = _check_common(
-        t0_s, craft_true, craft_est, craft_cov, target_est, target_cov, mass, cfg, accel_fn,
-        target_true_fn, rng, attitude0,
+    common = _check_common(
+        t0_s, (craft_true, craft_est, craft_cov), (target_true_fn, target_est, target_cov), mass,
+        cfg, accel_fn, rng, attitude0, cross_cov,
     )  # fmt: skip
     s_true = _unit("spin_axis_true", spin_axis_true)
     if not (np.isfinite(spin_rate_rad_s) and spin_rate_rad_s >= 0):
@@ -919,24 +1095,12 @@ def simulate_terminal(
     s_est = _tilt(s_true, np.radians(cfg.spin_axis_sigma_deg), rng)
     return _run(
         kind="terminal",
-        t0_s=float(t0_s),
-        craft_true=ct,
-        craft_est=ce,
-        craft_cov=cc,
-        target_true_fn=target_true_fn,
-        target_est=te,
-        target_cov=tc,
         axis_est=s_est,
         axis_true=s_true,
         spin_vec=float(spin_rate_rad_s) * s_true,
         side_free=True,
         centroid=True,
-        mass=mass,
-        cfg=cfg,
-        accel_fn=accel_fn,
-        rng=rng,
-        attitude0=a0,
-        cross_cov=None if cross_cov is None else _vec("cross_cov", cross_cov, (6, 6)),
+        **common,
         closing=cfg.closing_speed_m_s,
         gate=cfg.gate_distance_m,
         contact=cfg.contact_distance_m,
@@ -981,31 +1145,19 @@ def simulate_docking(
     ``cfg.dock_tol_angle_deg``; otherwise ``reason`` is ``"docking out of tolerance"``,
     ``"docking propellant exhausted"``, ``"docking timeout"`` or ``"docking miss"``.
     """
-    ct, ce, cc, te, tc, a0 = _check_common(
-        t0_s, craft_true, craft_est, craft_cov, target_est, target_cov, mass, cfg, accel_fn,
-        target_true_fn, rng, attitude0,
+    common = _check_common(
+        t0_s, (craft_true, craft_est, craft_cov), (target_true_fn, target_est, target_cov), mass,
+        cfg, accel_fn, rng, attitude0, cross_cov,
     )  # fmt: skip
     ax = _unit("port_axis", port_axis)
     res = _run(
         kind="docking",
-        t0_s=float(t0_s),
-        craft_true=ct,
-        craft_est=ce,
-        craft_cov=cc,
-        target_true_fn=target_true_fn,
-        target_est=te,
-        target_cov=tc,
         axis_est=ax,
         axis_true=ax,
         spin_vec=np.zeros(3),
         side_free=False,
         centroid=False,
-        mass=mass,
-        cfg=cfg,
-        accel_fn=accel_fn,
-        rng=rng,
-        attitude0=a0,
-        cross_cov=None if cross_cov is None else _vec("cross_cov", cross_cov, (6, 6)),
+        **common,
         closing=cfg.dock_closing_speed_m_s,
         gate=cfg.dock_gate_distance_m,
         contact=cfg.dock_contact_distance_m,

@@ -1,10 +1,15 @@
 """Numba kernels of the simulated terminal approach (:mod:`ejecta.mission.terminal`).
 
-Plain float64 arrays, no classes. One call of :func:`run_chunk` advances the closed loop by a
-whole number of control periods (a "chunk"): the target's truth is the cubic Hermite
-interpolant between two samples of its truth function, the craft feels the target's
-acceleration (the interpolant's second derivative) plus the craft-minus-target gravity sampled
-from the caller's field at the chunk start. Each control period:
+Plain float64 arrays grouped in the named tuples of :mod:`ejecta.mission.terminal_args`, no
+classes. One call of :func:`run_chunk` advances the closed loop by a whole number of control
+periods (a "chunk"): the target's truth is the cubic Hermite interpolant between two samples of
+its truth function, the craft feels the target's acceleration (the interpolant's second
+derivative) plus the craft-minus-target gravity sampled from the caller's field at the chunk
+start. Each control period (one helper per step below, called from :func:`_run_chunk`; the
+three that read the bundles every period, :func:`_actuate`, :func:`_ekf_predict` and
+:func:`_fly_period`, are inlined by numba, ``inline="always"``: as calls they cost about 5% of
+the kernel, measured side by side with the former single function; the others are cheaper as
+calls):
 
 1. sense (truth -> measurement): camera bearing (unit line of sight, two perpendicular Gaussian
    angle errors) and, inside ``range_max``, laser range (Gaussian, absolute + fractional sigma);
@@ -37,6 +42,7 @@ import numpy as np
 from numba import njit
 
 from ejecta.core.thrusters import lp_box
+from ejecta.mission.terminal_args import Approach, Chunk, LoopState, Thrusters
 
 # status codes returned by run_chunk
 RUNNING = 0
@@ -445,323 +451,435 @@ def _mtv(C: np.ndarray, x: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True)
-def run_chunk(
-    y: np.ndarray,
+def _sense_and_update(
     xe: np.ndarray,
     P: np.ndarray,
-    carry: np.ndarray,
-    acc: np.ndarray,
-    out: np.ndarray,
-    hist: np.ndarray,
-    n_steps: int,
-    tc0: float,
-    tc1: float,
-    tg0: np.ndarray,
-    tg1: np.ndarray,
-    g_diff: np.ndarray,
-    noise: np.ndarray,
+    rel_r: np.ndarray,
     meas_bias: np.ndarray,
-    W: np.ndarray,
-    f_nom: np.ndarray,
-    f_true: np.ndarray,
-    act_idx: np.ndarray,
-    a_act: np.ndarray,
-    wscale: np.ndarray,
-    c_lp: np.ndarray,
-    pinv: np.ndarray,
-    nullv: np.ndarray,
-    J: np.ndarray,
-    q_ref: np.ndarray,
-    axis_hat: np.ndarray,
-    spin_true: np.ndarray,
-    spin_vec: np.ndarray,
+    noise_k: np.ndarray,
     prm: np.ndarray,
-    ws: np.ndarray,
-    wsi: np.ndarray,
-) -> int:
-    """Advance the closed loop by up to ``n_steps`` control periods (see the module docstring).
-
-    State ``y`` (14,): craft truth r_N [m], v_N [m/s], q_NB (scalar first), w_B [rad/s], mass
-    [kg]; ``xe`` (6,) / ``P`` (6, 6): relative estimate (target - craft) and its covariance; all
-    three, ``carry``, ``acc`` (accumulators), ``out`` (contact state) and ``hist`` (one row per
-    period) are updated in place. ``tg0`` / ``tg1``: target truth at ``tc0`` / ``tc1``;
-    ``g_diff``: craft-minus-target gravity [m/s^2] held over the chunk (the target's own
-    acceleration comes from its truth interpolant), unless ``prm[P_MU] > 0``: then the
-    point-mass difference is evaluated every period (truth with ``P_MU``, the on-board model
-    with ``P_MU_EST`` at the estimated positions); ``noise`` (n_steps, 3) standard normals;
-    ``meas_bias`` (3,): photocentre offset of the target [m] (constant); ``ws`` / ``wsi``: the
-    LP warm-start workspace (see :func:`allocate`), kept between calls.
-    ``axis_hat``: estimated approach axis (unit, from the target towards the approach side);
-    ``spin_true`` the true spin axis; ``spin_vec`` the target's true angular velocity [rad/s].
-    Returns a status code (RUNNING, CONTACT, EXHAUSTED, MISS).
-    """
-    dt = prm[P_DT]
-    c_ex = prm[P_C]
-    t_min = prm[P_TMIN]
+) -> float:
+    """Sense (truth -> measurement) and update the relative EKF ``xe`` / ``P`` in place: the
+    camera bearing to the photocentre (two scalar updates on the axes perpendicular to the
+    estimated line of sight) and, inside ``P_RMAX``, the laser range. Returns 1.0 when the
+    range was used, else 0.0."""
     sig_b = max(prm[P_SIGB], 1e-9)
-    r_max = prm[P_RMAX]
-    t1 = prm[P_T1]
+    rho = np.sqrt(_dot(rel_r, rel_r))
+    los = rel_r + meas_bias
+    u_t = los / np.sqrt(_dot(los, los))
+    e1, e2 = _perp_pair(u_t)
+    u_m = u_t + sig_b * (noise_k[0] * e1 + noise_k[1] * e2)
+    u_m /= np.sqrt(_dot(u_m, u_m))
+    rho_e = np.sqrt(_dot(xe[0:3], xe[0:3]))
+    ue = xe[0:3] / rho_e
+    f1, f2 = _perp_pair(ue)
+    H = np.zeros(6)
+    H[0:3] = f1 / rho_e
+    _scalar_update(xe, P, H, _dot(f1, u_m), sig_b * sig_b)
+    H[0:3] = f2 / rho_e
+    _scalar_update(xe, P, H, _dot(f2, u_m), sig_b * sig_b)
+    if not rho <= prm[P_RMAX]:
+        return 0.0
+    sr = np.sqrt(prm[P_SIGR_ABS] ** 2 + (prm[P_SIGR_FRAC] * rho) ** 2)
+    rho_m = rho + sr * noise_k[2]
+    sr = max(sr, 1e-9)
+    rho_e = np.sqrt(_dot(xe[0:3], xe[0:3]))
+    H[0:3] = xe[0:3] / rho_e
+    _scalar_update(xe, P, H, rho_m - rho_e, sr * sr)
+    return 1.0
+
+
+@njit(cache=True)
+def _differential_gravity(
+    prm: np.ndarray, r: np.ndarray, r_tgt: np.ndarray, xe: np.ndarray, g_diff: np.ndarray
+) -> tuple:
+    """Craft-minus-target gravity of the period: (truth [m/s^2], on-board model [m/s^2]).
+
+    With ``prm[P_MU] > 0`` the point-mass differences (truth at the true positions, the
+    on-board model at the estimated ones, the craft's own navigation error ``P_NAV`` held);
+    else the chunk's held field sample and the on-board ``P_GD``."""
+    if prm[P_MU] > 0.0:
+        r_ce = r + prm[P_NAV : P_NAV + 3]
+        return pm_diff(prm[P_MU], r, r_tgt), pm_diff(prm[P_MU_EST], r_ce, r_ce + xe[0:3])
+    return g_diff, prm[P_GD : P_GD + 3].copy()
+
+
+@njit(cache=True)
+def _guidance(
+    t: float, xe: np.ndarray, gd_k: np.ndarray, axis_hat: np.ndarray, prm: np.ndarray
+) -> tuple:
+    """ZEM/ZEV command on the estimate: (a_cmd (3,) [m/s^2], leg 1.0 or 2.0).
+
+    Leg 1 flies to the gate at the fixed time ``P_T1``; leg 2 takes its time-to-go from the
+    estimated axial distance D beyond the contact plane (not a clock) along the glideslope
+    v(D) = v_close + k max(0, D - L): the last L metres at the constant closing speed, beyond
+    them an exponential approach (so t_go = L / v_close + ln(1 + k (D - L) / v_close) / k); an
+    approach that is too fast is braked before the contact plane and a slow one is sped up.
+    Guidance is off for the last ``P_TCOAST`` seconds; the command is capped at ``P_ACAP``."""
     t_coast = prm[P_TCOAST]
+    p = -xe[0:3]
+    u = -xe[3:6]
+    leg = 1.0 if t < prm[P_T1] - t_coast else 2.0
+    if leg == 1.0:
+        tgo = prm[P_T1] - t
+        d_aim = prm[P_DGATE]
+        v_aim = prm[P_VGATE]
+    else:
+        d_ax_est = _dot(p, axis_hat)
+        tgo = glide_tgo(d_ax_est - prm[P_DCONT], prm[P_VCLOSE], prm[P_GSK], prm[P_GSL])
+        d_aim = prm[P_DCONT]
+        v_aim = prm[P_VCLOSE]
+    a_cmd = np.zeros(3)
+    if tgo > t_coast:
+        zem = axis_hat * d_aim - (p + u * tgo + 0.5 * gd_k * tgo * tgo)
+        zev = -axis_hat * v_aim - (u + gd_k * tgo)
+        a_cmd = 6.0 * zem / (tgo * tgo) - 2.0 * zev / tgo
+        an = np.sqrt(_dot(a_cmd, a_cmd))
+        if an > prm[P_ACAP]:
+            a_cmd *= prm[P_ACAP] / an
+    return a_cmd, leg
+
+
+@njit(cache=True)
+def _attitude_torque(
+    q_ref_c: np.ndarray, q: np.ndarray, w: np.ndarray, J: np.ndarray, prm: np.ndarray
+) -> tuple:
+    """PD torque [N m] on the quaternion error to the reference (``q_ref_c`` its conjugate)
+    plus the gyroscopic term: (l_B (3,), q_err (4,))."""
     wa = prm[P_WATT]
     za = prm[P_ZATT]
-    n = W.shape[1]
-    na = act_idx.shape[0]
-    q_ref_c = q_ref.copy()
+    qe = _qmul(q_ref_c, q)
+    if qe[0] < 0.0:
+        qe = -qe
+    Jw = J * w
+    l_B = -(J * (2.0 * za * wa * w + wa * wa * 2.0 * qe[1:])) + np.cross(w, Jw)
+    return l_B, qe
+
+
+@njit(cache=True, inline="always")
+def _actuate(
+    f_B: np.ndarray,
+    l_B: np.ndarray,
+    m: float,
+    thr: Thrusters,
+    st: LoopState,
+    prm: np.ndarray,
+) -> tuple:
+    """Allocate the body wrench, PWM it, and close the valves when the tank runs dry:
+    (on-times (n,) [s], exhausted). Counts failed allocations and saturations in ``st.acc``."""
+    dt = prm[P_DT]
+    acc = st.acc
+    act_idx, f_true = thr.act_idx, thr.f_true  # read once: each tuple read is a reference count
+    n = thr.W.shape[1]
+    wn = np.empty(6)
+    wn[0:3] = f_B / thr.wscale[0:3]
+    wn[3:6] = l_B / thr.wscale[3:6]
+    x, scale, ok = allocate(
+        wn, thr.a_act, thr.c_lp, thr.pinv, thr.nullv, int(prm[P_ALLOC]), st.ws, st.wsi
+    )
+    if not ok:
+        acc[A_LPFAIL] += 1.0
+    if scale < 1.0 - 1e-9:
+        acc[A_SAT] += 1.0
+    on = np.zeros(n)
+    for j in range(act_idx.shape[0]):
+        on[act_idx[j]] = min(max(x[j], 0.0), 1.0) * dt
+    pwm(on, st.carry, prm[P_TMIN], dt)
+    # propellant limit: the valves close when the tank is empty
+    flow = 0.0
+    for i in range(n):
+        flow += f_true[i] * on[i]
+    need = flow / prm[P_C]
+    if m - need < prm[P_MMIN]:
+        frac = max(m - prm[P_MMIN], 0.0) / need
+        for i in range(n):
+            on[i] *= frac
+        return on, True
+    return on, False
+
+
+@njit(cache=True, inline="always")
+def _ekf_predict(
+    xe: np.ndarray,
+    P: np.ndarray,
+    on: np.ndarray,
+    C: np.ndarray,
+    m: float,
+    gd_k: np.ndarray,
+    thr: Thrusters,
+    prm: np.ndarray,
+) -> None:
+    """EKF prediction over the period in place, the craft's commanded (nominal) thrust and the
+    on-board differential gravity as known inputs; process noise from ``P_SIGA`` plus
+    ``P_THRSIG`` of the thrust acceleration."""
+    dt = prm[P_DT]
+    W, f_nom = thr.W, thr.f_nom
+    dv_k = np.zeros(3)
+    dr_k = np.zeros(3)
+    for i in range(W.shape[1]):
+        if on[i] > 0.0:
+            fi = f_nom[i] * on[i] / m
+            for a in range(3):
+                dv_k[a] += W[a, i] * fi
+                dr_k[a] += W[a, i] * fi * (dt - 0.5 * on[i])
+    dv_k = _mv(C, dv_k)
+    dr_k = _mv(C, dr_k)
+    for a in range(3):
+        gda = gd_k[a]
+        xe[a] += xe[3 + a] * dt - dr_k[a] - 0.5 * gda * dt * dt
+        xe[3 + a] -= dv_k[a] + gda * dt
+    thr_acc = np.sqrt(_dot(dv_k, dv_k)) / dt
+    sa2 = prm[P_SIGA] ** 2 + (prm[P_THRSIG] * thr_acc) ** 2
+    _predict_cov(P, dt, sa2)
+
+
+@njit(cache=True, inline="always")
+def _fly_period(
+    y: np.ndarray,
+    on: np.ndarray,
+    thr: Thrusters,
+    J: np.ndarray,
+    a_g: np.ndarray,
+    acc: np.ndarray,
+    prm: np.ndarray,
+) -> None:
+    """Propagate the truth ``y`` over one period in place (module docstring, item 6).
+
+    Pieces between the switch-off instants (pulses start together at the period start):
+    attitude with constant angular acceleration per piece, body-frame velocity / displacement
+    increments per piece with the current mass (Tsiolkovsky per piece into ``acc``); the
+    translation increment is rotated by the mid-period attitude; ``a_g`` (3,) the gravity
+    [m/s^2], constant over the period."""
+    dt = prm[P_DT]
+    c_ex = prm[P_C]
+    f_true, W = thr.f_true, thr.W
+    n = on.shape[0]
+    r = y[0:3].copy()
+    v = y[3:6].copy()
+    q = y[6:10].copy()
+    w = y[10:13].copy()
+    m = y[13]
+    times = np.sort(on)
+    ta = 0.0
+    dvb0 = 0.0
+    dvb1 = 0.0
+    dvb2 = 0.0
+    drb0 = 0.0
+    drb1 = 0.0
+    drb2 = 0.0
+    q0 = q.copy()
+    for s in range(n + 1):
+        tb = times[s] if s < n else dt
+        h = tb - ta
+        if h <= 0.0:
+            continue
+        # the open thrusters' wrench and the attitude over the piece, written out here: a
+        # helper call per piece costs about 5% of the kernel (measured)
+        mid = 0.5 * (ta + tb)
+        fb0 = 0.0
+        fb1 = 0.0
+        fb2 = 0.0
+        lb0 = 0.0
+        lb1 = 0.0
+        lb2 = 0.0
+        fsum = 0.0
+        for i in range(n):
+            if on[i] > mid:
+                fi = f_true[i]
+                fsum += fi
+                fb0 += W[0, i] * fi
+                fb1 += W[1, i] * fi
+                fb2 += W[2, i] * fi
+                lb0 += W[3, i] * fi
+                lb1 += W[4, i] * fi
+                lb2 += W[5, i] * fi
+        h0 = J[0] * w[0]
+        h1 = J[1] * w[1]
+        h2 = J[2] * w[2]
+        al0 = (lb0 - (w[1] * h2 - w[2] * h1)) / J[0]
+        al1 = (lb1 - (w[2] * h0 - w[0] * h2)) / J[1]
+        al2 = (lb2 - (w[0] * h1 - w[1] * h0)) / J[2]
+        phi = np.empty(3)
+        phi[0] = h * (w[0] + 0.5 * h * al0)
+        phi[1] = h * (w[1] + 0.5 * h * al1)
+        phi[2] = h * (w[2] + 0.5 * h * al2)
+        q = _qmul(q, _qexp(phi))
+        w[0] += h * al0
+        w[1] += h * al1
+        w[2] += h * al2
+        if fsum > 0.0:
+            rest = dt - tb
+            k1 = h / m
+            k2 = h * (rest + 0.5 * h) / m
+            dvb0 += fb0 * k1
+            dvb1 += fb1 * k1
+            dvb2 += fb2 * k1
+            drb0 += fb0 * k2
+            drb1 += fb1 * k2
+            drb2 += fb2 * k2
+            dm = fsum * h / c_ex
+            acc[A_DV] += c_ex * np.log(m / (m - dm))
+            acc[A_PROP] += dm
+            acc[A_IMP] += fsum * h
+            m -= dm
+        ta = tb
+    q /= np.sqrt(_dot(q, q))
+    qm = q0 + q
+    qm /= np.sqrt(_dot(qm, qm))
+    Cm = quat_to_dcm(qm)
+    for i in range(3):
+        dvn = Cm[i, 0] * dvb0 + Cm[i, 1] * dvb1 + Cm[i, 2] * dvb2
+        drn = Cm[i, 0] * drb0 + Cm[i, 1] * drb1 + Cm[i, 2] * drb2
+        r[i] += v[i] * dt + 0.5 * a_g[i] * dt * dt + drn
+        v[i] += a_g[i] * dt + dvn
+    y[0:3] = r
+    y[3:6] = v
+    y[6:10] = q
+    y[10:13] = w
+    y[13] = m
+
+
+@njit(cache=True)
+def _record(
+    hist: np.ndarray,
+    k: int,
+    t: float,
+    rel_r: np.ndarray,
+    rel_est: tuple,
+    m: float,
+    leg: float,
+    a_cmd: np.ndarray,
+    qe: np.ndarray,
+    ranged: float,
+) -> None:
+    """History row ``k`` (see ``HIST_COLS``)."""
+    hist[k, 0] = t
+    hist[k, 1:4] = rel_r
+    hist[k, 4] = rel_est[0]
+    hist[k, 5] = rel_est[1]
+    hist[k, 6] = rel_est[2]
+    hist[k, 7] = m
+    hist[k, 8] = leg
+    hist[k, 9] = np.sqrt(_dot(a_cmd, a_cmd))
+    hist[k, 10] = 2.0 * np.arccos(min(1.0, abs(qe[0])))
+    hist[k, 11] = ranged
+
+
+@njit(cache=True)
+def _contact_check(
+    st: LoopState,
+    ch: Chunk,
+    app: Approach,
+    prm: np.ndarray,
+    t: float,
+    rel_r: np.ndarray,
+    rel_v: np.ndarray,
+    tgt: np.ndarray,
+) -> int:
+    """Leg 2, judged by truth: has the craft crossed the contact plane during the period that
+    started at ``t`` (``rel_r`` / ``rel_v`` / ``tgt`` at its start, ``st.y`` at its end)?
+
+    On a crossing the contact state is interpolated into ``st.out`` and CONTACT (or MISS beyond
+    ``P_MISS``) returned; RUNNING otherwise (the axial distance kept in ``A_DPREV``)."""
+    dt = prm[P_DT]
+    y, acc, out = st.y, st.acc, st.out
+    r = y[0:3]
+    v = y[3:6]
+    q = y[6:10]
+    tgt_n = _hermite(t + dt, ch.tc0, ch.tc1, ch.tg0, ch.tg1)
+    rel_n = tgt_n[0:3] - r
+    reln_v = tgt_n[3:6] - v
+    zb = np.ascontiguousarray(quat_to_dcm(q)[:, 2])
+    d_now = _dot(rel_n, zb)
+    d_prev = acc[A_DPREV]
+    if np.isnan(d_prev):
+        d_prev = _dot(rel_r, zb)
+        if d_prev <= prm[P_DCONT]:
+            out[O_T] = t
+            out[O_DAX] = d_prev
+            return MISS
+    if not d_now <= prm[P_DCONT]:
+        acc[A_DPREV] = d_now
+        return RUNNING
+    f = (d_prev - prm[P_DCONT]) / max(d_prev - d_now, 1e-300)
+    f = min(max(f, 0.0), 1.0)
+    rc = rel_r + f * (rel_n - rel_r)
+    vc = rel_v + f * (reln_v - rel_v)
+    ax = _dot(rc, zb)
+    lat = rc - ax * zb
+    out[O_T] = t + f * dt
+    out[O_LAT] = np.sqrt(_dot(lat, lat))
+    out[O_CLOSE] = -(_dot(vc, zb))
+    out[O_ALIGN] = np.arccos(min(1.0, abs(_dot(zb, app.spin_true))))
+    w_N = _mv(quat_to_dcm(q), y[10:13])
+    out[O_SPIN] = abs(_dot(app.spin_vec - w_N, zb))
+    out[O_R : O_R + 3] = tgt[0:3] + f * (tgt_n[0:3] - tgt[0:3]) - rc
+    out[O_R + 3 : O_R + 6] = tgt[3:6] + f * (tgt_n[3:6] - tgt[3:6]) - vc
+    out[O_DAX] = ax
+    if out[O_LAT] > prm[P_MISS]:
+        return MISS
+    return CONTACT
+
+
+@njit(cache=True)
+def run_chunk(st: tuple, ch: tuple, thr: tuple, app: tuple, prm: np.ndarray) -> int:
+    """Advance the closed loop by up to ``n_steps`` control periods (module docstring).
+
+    The bundles of :mod:`ejecta.mission.terminal_args` arrive as plain tuples in their fields'
+    order (``tuple(bundle)``) and are named here: numba types a plain tuple argument from its
+    fast C fingerprint, a named tuple in Python (about 0.2 us per field and call, 48 calls per
+    run). ``st`` (:class:`~ejecta.mission.terminal_args.LoopState`) is updated in place: the
+    craft truth, the relative estimate, the accumulators and the contact state; ``ch``
+    (:class:`~ejecta.mission.terminal_args.Chunk`) the chunk's target truth, held gravity, noise
+    and history rows (written in place); ``thr`` (:class:`~ejecta.mission.terminal_args.Thrusters`)
+    the thrusters and allocator; ``app`` (:class:`~ejecta.mission.terminal_args.Approach`) the
+    run's fixed geometry; ``prm`` the float parameters (``P_*``). Returns a status code
+    (RUNNING, CONTACT, EXHAUSTED, MISS).
+    """
+    return _run_chunk(LoopState(*st), Chunk(*ch), Thrusters(*thr), Approach(*app), prm)
+
+
+@njit(cache=True)
+def _run_chunk(st: LoopState, ch: Chunk, thr: Thrusters, app: Approach, prm: np.ndarray) -> int:
+    """The loop of :func:`run_chunk` over the control periods of one chunk: sense and update,
+    guide, attitude, actuate, predict, fly the truth, record, check for contact. The target's
+    own acceleration comes from its truth interpolant; the craft-minus-target gravity from
+    :func:`_differential_gravity`."""
+    dt = prm[P_DT]
+    # read the bundles' arrays once (each read of a tuple field is a reference count)
+    y, xe, P, acc, out = st.y, st.xe, st.P, st.acc, st.out
+    noise, hist, g_diff = ch.noise, ch.hist, ch.g_diff
+    J, axis_hat, meas_bias = app.J, app.axis_hat, app.meas_bias
+    q_ref_c = app.q_ref.copy()
     q_ref_c[1:] = -q_ref_c[1:]
-    for k in range(n_steps):
+    for k in range(ch.n_steps):
         t = acc[A_T]
-        r = y[0:3].copy()
-        v = y[3:6].copy()
-        q = y[6:10].copy()
-        w = y[10:13].copy()
+        # views of the state at the period start (y changes only in _fly_period)
+        r = y[0:3]
+        q = y[6:10]
         m = y[13]
-        tgt = _hermite(t, tc0, tc1, tg0, tg1)
-        a_tg = _hermite_acc(t + 0.5 * dt, tc0, tc1, tg0, tg1)
+        tgt = _hermite(t, ch.tc0, ch.tc1, ch.tg0, ch.tg1)
+        a_tg = _hermite_acc(t + 0.5 * dt, ch.tc0, ch.tc1, ch.tg0, ch.tg1)
         rel_r = tgt[0:3] - r
-        rel_v = tgt[3:6] - v
-        rho = np.sqrt(_dot(rel_r, rel_r))
-        # ---------------------------------------------------------------- sense + estimate
-        los = rel_r + meas_bias
-        u_t = los / np.sqrt(_dot(los, los))
-        e1, e2 = _perp_pair(u_t)
-        u_m = u_t + sig_b * (noise[k, 0] * e1 + noise[k, 1] * e2)
-        u_m /= np.sqrt(_dot(u_m, u_m))
-        rho_e = np.sqrt(_dot(xe[0:3], xe[0:3]))
-        ue = xe[0:3] / rho_e
-        f1, f2 = _perp_pair(ue)
-        H = np.zeros(6)
-        H[0:3] = f1 / rho_e
-        _scalar_update(xe, P, H, _dot(f1, u_m), sig_b * sig_b)
-        H[0:3] = f2 / rho_e
-        _scalar_update(xe, P, H, _dot(f2, u_m), sig_b * sig_b)
-        ranged = 0.0
-        if rho <= r_max:
-            sr = np.sqrt(prm[P_SIGR_ABS] ** 2 + (prm[P_SIGR_FRAC] * rho) ** 2)
-            rho_m = rho + sr * noise[k, 2]
-            sr = max(sr, 1e-9)
-            rho_e = np.sqrt(_dot(xe[0:3], xe[0:3]))
-            H[0:3] = xe[0:3] / rho_e
-            _scalar_update(xe, P, H, rho_m - rho_e, sr * sr)
-            ranged = 1.0
-        xe_t0 = xe[0]
-        xe_t1 = xe[1]
-        xe_t2 = xe[2]
-        # ---------------------------------------------------------------- differential gravity
-        if prm[P_MU] > 0.0:
-            g_diff_k = pm_diff(prm[P_MU], r, tgt[0:3])
-            r_ce = r + prm[P_NAV : P_NAV + 3]
-            gd_k = pm_diff(prm[P_MU_EST], r_ce, r_ce + xe[0:3])
-        else:
-            g_diff_k = g_diff
-            gd_k = prm[P_GD : P_GD + 3].copy()
-        # ---------------------------------------------------------------- guidance (estimate)
-        p = -xe[0:3]
-        u = -xe[3:6]
-        leg = 1.0 if t < t1 - t_coast else 2.0
-        if leg == 1.0:
-            tgo = t1 - t
-            d_aim = prm[P_DGATE]
-            v_aim = prm[P_VGATE]
-        else:
-            # leg 2: time-to-go from the estimated axial distance D beyond the contact plane
-            # (not a clock) along the glideslope v(D) = v_close + k max(0, D - L): the last L
-            # metres at the constant closing speed, beyond them an exponential approach (so
-            # t_go = L / v_close + ln(1 + k (D - L) / v_close) / k); an approach that is too
-            # fast is braked before the contact plane and a slow one is sped up
-            d_ax_est = _dot(p, axis_hat)
-            tgo = glide_tgo(d_ax_est - prm[P_DCONT], prm[P_VCLOSE], prm[P_GSK], prm[P_GSL])
-            d_aim = prm[P_DCONT]
-            v_aim = prm[P_VCLOSE]
-        a_cmd = np.zeros(3)
-        if tgo > t_coast:
-            zem = axis_hat * d_aim - (p + u * tgo + 0.5 * gd_k * tgo * tgo)
-            zev = -axis_hat * v_aim - (u + gd_k * tgo)
-            a_cmd = 6.0 * zem / (tgo * tgo) - 2.0 * zev / tgo
-            an = np.sqrt(_dot(a_cmd, a_cmd))
-            if an > prm[P_ACAP]:
-                a_cmd *= prm[P_ACAP] / an
+        rel_v = tgt[3:6] - y[3:6]
+        ranged = _sense_and_update(xe, P, rel_r, meas_bias, noise[k], prm)
+        rel_est = (xe[0], xe[1], xe[2])
+        g_diff_k, gd_k = _differential_gravity(prm, r, tgt[0:3], xe, g_diff)
+        a_cmd, leg = _guidance(t, xe, gd_k, axis_hat, prm)
         C = quat_to_dcm(q)
         f_B = m * _mtv(C, a_cmd)
-        # ---------------------------------------------------------------- attitude PD
-        qe = _qmul(q_ref_c, q)
-        if qe[0] < 0.0:
-            qe = -qe
-        Jw = J * w
-        l_B = -(J * (2.0 * za * wa * w + wa * wa * 2.0 * qe[1:])) + np.cross(w, Jw)
-        # ---------------------------------------------------------------- allocate + PWM
-        wn = np.empty(6)
-        wn[0:3] = f_B / wscale[0:3]
-        wn[3:6] = l_B / wscale[3:6]
-        x, scale, ok = allocate(wn, a_act, c_lp, pinv, nullv, int(prm[P_ALLOC]), ws, wsi)
-        if not ok:
-            acc[A_LPFAIL] += 1.0
-        if scale < 1.0 - 1e-9:
-            acc[A_SAT] += 1.0
-        on = np.zeros(n)
-        for j in range(na):
-            on[act_idx[j]] = min(max(x[j], 0.0), 1.0) * dt
-        pwm(on, carry, t_min, dt)
-        # propellant limit: the valves close when the tank is empty
-        flow = 0.0
-        for i in range(n):
-            flow += f_true[i] * on[i]
-        need = flow / c_ex
-        exhausted = False
-        if m - need < prm[P_MMIN]:
-            frac = max(m - prm[P_MMIN], 0.0) / need
-            for i in range(n):
-                on[i] *= frac
-            exhausted = True
-        # EKF prediction with the craft's commanded (nominal) thrust as known input
-        dv_k = np.zeros(3)
-        dr_k = np.zeros(3)
-        for i in range(n):
-            if on[i] > 0.0:
-                fi = f_nom[i] * on[i] / m
-                for a in range(3):
-                    dv_k[a] += W[a, i] * fi
-                    dr_k[a] += W[a, i] * fi * (dt - 0.5 * on[i])
-        dv_k = _mv(C, dv_k)
-        dr_k = _mv(C, dr_k)
-        for a in range(3):
-            gda = gd_k[a]
-            xe[a] += xe[3 + a] * dt - dr_k[a] - 0.5 * gda * dt * dt
-            xe[3 + a] -= dv_k[a] + gda * dt
-        thr_acc = np.sqrt(_dot(dv_k, dv_k)) / dt
-        sa2 = prm[P_SIGA] ** 2 + (prm[P_THRSIG] * thr_acc) ** 2
-        _predict_cov(P, dt, sa2)
-        # ---------------------------------------------------------------- truth propagation
-        # pieces between the switch-off instants (pulses start together at the period start):
-        # attitude with constant angular acceleration per piece (gyroscopic term at the piece
-        # start), body-frame velocity / displacement increments per piece with the current
-        # mass; the translation increment is rotated by the mid-period attitude.
-        times = np.sort(on)
-        ta = 0.0
-        dvb0 = 0.0
-        dvb1 = 0.0
-        dvb2 = 0.0
-        drb0 = 0.0
-        drb1 = 0.0
-        drb2 = 0.0
-        q0 = q.copy()
-        for s in range(n + 1):
-            tb = times[s] if s < n else dt
-            h = tb - ta
-            if h <= 0.0:
-                continue
-            mid = 0.5 * (ta + tb)
-            fb0 = 0.0
-            fb1 = 0.0
-            fb2 = 0.0
-            lb0 = 0.0
-            lb1 = 0.0
-            lb2 = 0.0
-            fsum = 0.0
-            for i in range(n):
-                if on[i] > mid:
-                    fi = f_true[i]
-                    fsum += fi
-                    fb0 += W[0, i] * fi
-                    fb1 += W[1, i] * fi
-                    fb2 += W[2, i] * fi
-                    lb0 += W[3, i] * fi
-                    lb1 += W[4, i] * fi
-                    lb2 += W[5, i] * fi
-            h0 = J[0] * w[0]
-            h1 = J[1] * w[1]
-            h2 = J[2] * w[2]
-            al0 = (lb0 - (w[1] * h2 - w[2] * h1)) / J[0]
-            al1 = (lb1 - (w[2] * h0 - w[0] * h2)) / J[1]
-            al2 = (lb2 - (w[0] * h1 - w[1] * h0)) / J[2]
-            phi = np.empty(3)
-            phi[0] = h * (w[0] + 0.5 * h * al0)
-            phi[1] = h * (w[1] + 0.5 * h * al1)
-            phi[2] = h * (w[2] + 0.5 * h * al2)
-            q = _qmul(q, _qexp(phi))
-            w[0] += h * al0
-            w[1] += h * al1
-            w[2] += h * al2
-            if fsum > 0.0:
-                rest = dt - tb
-                k1 = h / m
-                k2 = h * (rest + 0.5 * h) / m
-                dvb0 += fb0 * k1
-                dvb1 += fb1 * k1
-                dvb2 += fb2 * k1
-                drb0 += fb0 * k2
-                drb1 += fb1 * k2
-                drb2 += fb2 * k2
-                dm = fsum * h / c_ex
-                acc[A_DV] += c_ex * np.log(m / (m - dm))
-                acc[A_PROP] += dm
-                acc[A_IMP] += fsum * h
-                m -= dm
-            ta = tb
-        q /= np.sqrt(_dot(q, q))
-        qm = q0 + q
-        qm /= np.sqrt(_dot(qm, qm))
-        Cm = quat_to_dcm(qm)
-        a_g = g_diff_k + a_tg
-        for i in range(3):
-            dvn = Cm[i, 0] * dvb0 + Cm[i, 1] * dvb1 + Cm[i, 2] * dvb2
-            drn = Cm[i, 0] * drb0 + Cm[i, 1] * drb1 + Cm[i, 2] * drb2
-            r[i] += v[i] * dt + 0.5 * a_g[i] * dt * dt + drn
-            v[i] += a_g[i] * dt + dvn
-        y[0:3] = r
-        y[3:6] = v
-        y[6:10] = q
-        y[10:13] = w
-        y[13] = m
+        l_B, qe = _attitude_torque(q_ref_c, q, y[10:13], J, prm)
+        on, exhausted = _actuate(f_B, l_B, m, thr, st, prm)
+        _ekf_predict(xe, P, on, C, m, gd_k, thr, prm)
+        _fly_period(y, on, thr, J, g_diff_k + a_tg, acc, prm)
         acc[A_T] = t + dt
         acc[A_STEPS] += 1.0
-        # ---------------------------------------------------------------- history
-        if hist.shape[0] > k:
-            hist[k, 0] = t
-            hist[k, 1:4] = rel_r
-            hist[k, 4] = xe_t0
-            hist[k, 5] = xe_t1
-            hist[k, 6] = xe_t2
-            hist[k, 7] = m
-            hist[k, 8] = leg
-            hist[k, 9] = np.sqrt(_dot(a_cmd, a_cmd))
-            hist[k, 10] = 2.0 * np.arccos(min(1.0, abs(qe[0])))
-            hist[k, 11] = ranged
-        # ---------------------------------------------------------------- contact check (truth)
-        tgt_n = _hermite(t + dt, tc0, tc1, tg0, tg1)
-        rel_n = tgt_n[0:3] - r
-        reln_v = tgt_n[3:6] - v
-        zb = np.ascontiguousarray(quat_to_dcm(q)[:, 2])
-        d_now = _dot(rel_n, zb)
+        if hist.shape[0] > k:  # recorded
+            _record(hist, k, t, rel_r, rel_est, y[13], leg, a_cmd, qe, ranged)
         if leg == 2.0:
-            d_prev = acc[A_DPREV]
-            if np.isnan(d_prev):
-                d_prev = _dot(rel_r, zb)
-                if d_prev <= prm[P_DCONT]:
-                    out[O_T] = t
-                    out[O_DAX] = d_prev
-                    return MISS
-            if d_now <= prm[P_DCONT]:
-                f = (d_prev - prm[P_DCONT]) / max(d_prev - d_now, 1e-300)
-                f = min(max(f, 0.0), 1.0)
-                rc = rel_r + f * (rel_n - rel_r)
-                vc = rel_v + f * (reln_v - rel_v)
-                ax = _dot(rc, zb)
-                lat = rc - ax * zb
-                out[O_T] = t + f * dt
-                out[O_LAT] = np.sqrt(_dot(lat, lat))
-                out[O_CLOSE] = -(_dot(vc, zb))
-                out[O_ALIGN] = np.arccos(min(1.0, abs(_dot(zb, spin_true))))
-                w_N = _mv(quat_to_dcm(q), w)
-                out[O_SPIN] = abs(_dot(spin_vec - w_N, zb))
-                craft_c = tgt[0:3] + f * (tgt_n[0:3] - tgt[0:3]) - rc
-                craft_v = tgt[3:6] + f * (tgt_n[3:6] - tgt[3:6]) - vc
-                out[O_R : O_R + 3] = craft_c
-                out[O_R + 3 : O_R + 6] = craft_v
-                out[O_DAX] = ax
-                if out[O_LAT] > prm[P_MISS]:
-                    return MISS
-                return CONTACT
-            acc[A_DPREV] = d_now
+            status = _contact_check(st, ch, app, prm, t, rel_r, rel_v, tgt)
+            if status != RUNNING:
+                return status
         if exhausted:
             out[O_T] = t + dt
             return EXHAUSTED

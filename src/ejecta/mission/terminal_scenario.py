@@ -31,20 +31,16 @@ def point_mass_accel(t: float, r_N: np.ndarray) -> np.ndarray:
 def circular_target(
     radius_m: float, normal: np.ndarray, phase0: float = 0.0
 ) -> Callable[[float | np.ndarray], np.ndarray]:
-    """State function ``t -> (6,)`` (or ``(T,) -> (T, 6)``) on a circular point-mass orbit."""
-    nrm = np.asarray(normal, dtype=float) / np.linalg.norm(normal)
-    ref = np.array([0.0, 0.0, 1.0]) if abs(nrm[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
-    e1 = np.cross(ref, nrm)
-    e1 /= np.linalg.norm(e1)
-    e2 = np.cross(nrm, e1)
+    """State function ``t -> (6,)`` (or ``(T,) -> (T, 6)``) on a circular point-mass orbit
+    (:func:`ejecta.mission.phases.circular_state` with Bennu's GM, its plane's axes computed
+    once)."""
+    from ejecta.mission.phases import circular_state, orbit_plane_axes
+
+    e1, e2 = orbit_plane_axes(normal)
     n = np.sqrt(MU_BENNU / radius_m**3)
 
     def fn(t: float | np.ndarray) -> np.ndarray:
-        u = phase0 + n * np.asarray(t, dtype=float)
-        cu, su = np.cos(u)[..., None], np.sin(u)[..., None]
-        return np.concatenate(
-            (radius_m * (cu * e1 + su * e2), radius_m * n * (-su * e1 + cu * e2)), axis=-1
-        )
+        return circular_state(radius_m, n, e1, e2, phase0, t)
 
     return fn
 

@@ -13,11 +13,13 @@ from typing import Any
 import numpy as np
 
 from ejecta.core import nav_geometry as _k
+from ejecta.core.nav_args import STATUS_LOST_PD
 from ejecta.nav.config import NavRunConfig, NavScenario
 from ejecta.nav.consistency import nees as _nees
 from ejecta.nav.consistency import summarize
 from ejecta.nav.filters import (
     DEFAULT_FILTER,
+    STATUS_NAMES,
     FilterResult,
     FilterSpec,
     NavFilter,
@@ -235,6 +237,14 @@ def track(
     )
 
 
+def _positive_definite(P: np.ndarray) -> bool:
+    try:
+        np.linalg.cholesky(0.5 * (P + P.T))
+    except np.linalg.LinAlgError:
+        return False
+    return True
+
+
 def _run_with_maneuvers(
     nf: NavFilter,
     times: np.ndarray,
@@ -260,6 +270,10 @@ def _run_with_maneuvers(
         parts.append(r)
         x = r.x[-1].copy()
         P = r.P[-1].copy()
+        if dv is not None and not r.lost and not _positive_definite(P):
+            # the leg ended on a propagation step, which the kernel's health check (run after
+            # updates) does not see: the same verdict as the kernel's, not a crash of the run
+            r.lost, r.status, r.t_lost = True, STATUS_NAMES[STATUS_LOST_PD], float(times[cut])
         if dv is not None:
             x[3:6] += dv
         start = cut

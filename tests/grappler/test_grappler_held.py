@@ -1,0 +1,86 @@
+"""The cage test on the rigid held scene equals the pulls on the locked-joint scene (issue 14).
+
+:func:`ejecta.grappler.capture.cage_test` pulls the held rock on
+:func:`ejecta.grappler.model.build_held_model` (arms rigid at their held angles, fused with the
+bus). Here the same nine pulls are also run on the full scene with every joint locked by its
+worm-drive constraint, from the same held state: the verdict is the same and the rock's
+displacements agree (median difference 0.04 mm; the largest, 1.2 mm of the 6 mm limit, is a
+loosely caged rock's path). The held scene has the full scene's geometry
+and mass.
+"""
+
+import mujoco
+import numpy as np
+import pytest
+
+from ejecta.grappler import CaptureController, State, build_model, initial_data, scenario_with
+from ejecta.grappler.capture import PULL_DIRECTIONS, cage_test
+from ejecta.grappler.model import build_held_model, held_data
+
+
+def _locked_pulls(ctl: CaptureController) -> np.ndarray:
+    """The cage test's pulls on the full scene, joints held by their locks."""
+    gm, m, c = ctl.gm, ctl.m, ctl.cfg.controller
+    saved = mujoco.MjData(m)
+    mujoco.mj_copyData(saved, m, ctl.d)
+    work = mujoco.MjData(m)
+    mass = float(m.body_mass[gm.rock_body])
+    n_steps = max(1, round(c.pull_time / m.opt.timestep))
+    disp = np.zeros(len(PULL_DIRECTIONS))
+    for i, u in enumerate(PULL_DIRECTIONS):
+        mujoco.mj_copyData(work, m, saved)
+        r_bus = work.xmat[gm.bus_body].reshape(3, 3)
+        r0 = r_bus.T @ (work.xipos[gm.rock_body] - work.xpos[gm.bus_body])
+        f = r_bus @ (mass * c.pull_accel * u)
+        work.xfrc_applied[:] = 0.0
+        work.xfrc_applied[gm.rock_body, :3] = f
+        work.xfrc_applied[gm.bus_body, :3] = -f
+        mujoco.mj_step(m, work, n_steps)
+        r_bus = work.xmat[gm.bus_body].reshape(3, 3)
+        r1 = r_bus.T @ (work.xipos[gm.rock_body] - work.xpos[gm.bus_body])
+        disp[i] = float(np.linalg.norm(r1 - r0))
+    return disp
+
+
+@pytest.fixture(scope="module")
+def held():
+    sc = scenario_with(
+        design="auto", rock_size=0.012, offset=0.003, spin=3.5, rel_speed=0.005, seed=0
+    )
+    gm = build_model(sc)
+    d = initial_data(gm)
+    ctl = CaptureController(gm, d)
+    while ctl.state not in (State.CHECK, State.FAILED):
+        ctl.step()
+    assert ctl.state == State.CHECK
+    return ctl
+
+
+def test_held_scene_has_the_geometry_and_mass_of_the_locked_scene(held):
+    ctl = held
+    hm = build_held_model(ctl.gm, ctl.q)
+    hd = held_data(hm, ctl.gm, ctl.d)
+    assert hm.model.nv == 12 and hm.model.neq == 0
+    m, d = ctl.m, ctl.d
+    for gid in ctl.gm.link_geoms.ravel()[::5]:
+        name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, int(gid))
+        hid = mujoco.mj_name2id(hm.model, mujoco.mjtObj.mjOBJ_GEOM, name)
+        np.testing.assert_allclose(hd.geom_xpos[hid], d.geom_xpos[gid], atol=1e-6)
+    total = float(m.body_subtreemass[ctl.gm.bus_body])
+    assert float(hm.model.body_mass[hm.bus_body]) == pytest.approx(total, rel=1e-9)
+    np.testing.assert_allclose(hd.xipos[hm.rock_body], d.xipos[ctl.gm.rock_body], atol=1e-7)
+
+
+def test_cage_test_on_the_held_scene_matches_the_locked_joints(held):
+    caged, disp = cage_test(held)
+    ref = _locked_pulls(held)
+    c = held.cfg.controller
+    free_drift = 0.5 * c.pull_accel * c.pull_time**2
+    limit = min(c.cage_tolerance * 0.5 * held.cfg.rock.diameter, 0.5 * free_drift)
+    assert caged == bool(np.all(ref < limit))
+    assert disp.max() < 0.5 * limit and ref.max() < 0.5 * limit  # a clear verdict
+    # A loosely caged rock's path differs in detail (the locked scene's links keep a lock
+    # compliance and touch each other): typical pulls agree to ~0.05 mm, all to a quarter of
+    # the 6 mm limit.
+    diff = np.abs(disp - ref)
+    assert np.median(diff) < 1e-4 and diff.max() < 0.25 * limit, diff
