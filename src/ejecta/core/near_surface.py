@@ -411,21 +411,16 @@ def difference_nodes(
     fh: float,
     lo: np.ndarray,
     inv_h: float,
-    ptr_a: np.ndarray,
-    start_a: np.ndarray,
-    facets_a: np.ndarray,
-    rec_a: np.ndarray,
-    inv_rk_a: float,
-    ptr_b: np.ndarray,
-    start_b: np.ndarray,
-    facets_b: np.ndarray,
-    rec_b: np.ndarray,
-    inv_rk_b: float,
+    win_a: tuple,
+    win_b: tuple,
     grho: float,
     out: np.ndarray,
 ) -> None:
     """C_a - C_b [m^2/s^2] at the nodes flo + fh (i, j, k) of the 3-D array ``out``: two
-    corrections with their own windows, both from cell lists on the grid (lo, inv_h)."""
+    corrections with their own windows, both from cell lists on the grid (lo, inv_h). A window
+    ``win_*`` is the tuple (ptr, start, facets, rec, inv_rk) of :func:`correction_at`'s lists."""
+    ptr_a, start_a, facets_a, rec_a, inv_rk_a = win_a
+    ptr_b, start_b, facets_b, rec_b, inv_rk_b = win_b
     n0, n1, n2 = ptr_a.shape
     for i in prange(out.shape[0]):
         r = np.empty(3)

@@ -495,8 +495,8 @@ class FastGravity(BatchKernelGravity):
         d = np.empty(tuple(int(k) for k in nf))
         _ns.difference_nodes(
             flo, hf, lo, 1.0 / self.spacing,
-            lists_c[0], lists_c[1], lists_c[2], gc[3], gc[4],
-            lists_f[0], lists_f[1], lists_f[2], gf[3], gf[4],
+            (lists_c[0], lists_c[1], lists_c[2], gc[3], gc[4]),
+            (lists_f[0], lists_f[1], lists_f[2], gf[3], gf[4]),
             G * self.density, d,
         )  # fmt: skip
         coef = spline_filter(d, order=3, mode="mirror")
