@@ -14,32 +14,15 @@ import numpy as np
 import pytest
 
 from ejecta.grappler import CaptureController, State, build_model, initial_data, scenario_with
-from ejecta.grappler.capture import PULL_DIRECTIONS, cage_test
+from ejecta.grappler.capture import cage_test, pull_displacements
 from ejecta.grappler.model import build_held_model, held_data
 
 
 def _locked_pulls(ctl: CaptureController) -> np.ndarray:
     """The cage test's pulls on the full scene, joints held by their locks."""
-    gm, m, c = ctl.gm, ctl.m, ctl.cfg.controller
-    saved = mujoco.MjData(m)
-    mujoco.mj_copyData(saved, m, ctl.d)
-    work = mujoco.MjData(m)
-    mass = float(m.body_mass[gm.rock_body])
-    n_steps = max(1, round(c.pull_time / m.opt.timestep))
-    disp = np.zeros(len(PULL_DIRECTIONS))
-    for i, u in enumerate(PULL_DIRECTIONS):
-        mujoco.mj_copyData(work, m, saved)
-        r_bus = work.xmat[gm.bus_body].reshape(3, 3)
-        r0 = r_bus.T @ (work.xipos[gm.rock_body] - work.xpos[gm.bus_body])
-        f = r_bus @ (mass * c.pull_accel * u)
-        work.xfrc_applied[:] = 0.0
-        work.xfrc_applied[gm.rock_body, :3] = f
-        work.xfrc_applied[gm.bus_body, :3] = -f
-        mujoco.mj_step(m, work, n_steps)
-        r_bus = work.xmat[gm.bus_body].reshape(3, 3)
-        r1 = r_bus.T @ (work.xipos[gm.rock_body] - work.xpos[gm.bus_body])
-        disp[i] = float(np.linalg.norm(r1 - r0))
-    return disp
+    saved = mujoco.MjData(ctl.m)
+    mujoco.mj_copyData(saved, ctl.m, ctl.d)
+    return pull_displacements(ctl.m, saved, ctl.gm.rock_body, ctl.gm.bus_body, ctl.cfg.controller)
 
 
 @pytest.fixture(scope="module")

@@ -150,27 +150,40 @@ def cage_test(ctl: CaptureController) -> tuple[bool, np.ndarray]:
     """
     c = ctl.cfg.controller
     hm = build_held_model(ctl.gm, ctl.q)
-    m = hm.model
     saved = held_data(hm, ctl.gm, ctl.d)
-    mass = float(m.body_mass[hm.rock_body])
-    n_steps = max(1, round(c.pull_time / m.opt.timestep))
     free_drift = 0.5 * c.pull_accel * c.pull_time**2
     limit = min(c.cage_tolerance * 0.5 * ctl.cfg.rock.diameter, 0.5 * free_drift)
+    disp = pull_displacements(hm.model, saved, hm.rock_body, hm.bus_body, c)
+    return bool(np.all(disp < limit)), disp
+
+
+def pull_displacements(
+    m: mujoco.MjModel, saved: mujoco.MjData, rock_body: int, bus_body: int, controller: Any
+) -> np.ndarray:
+    """Rock displacement relative to the bus [m] after each pull of :data:`PULL_DIRECTIONS`.
+
+    Each pull starts from ``saved`` and applies ``controller.pull_accel`` times the rock's mass
+    on the rock (and its reaction on the bus), along the bus-frame direction, for
+    ``controller.pull_time``. Works on any scene with a rock and a bus body (the held scene of
+    :func:`cage_test`, or the full scene with its joints locked).
+    """
+    mass = float(m.body_mass[rock_body])
+    n_steps = max(1, round(controller.pull_time / m.opt.timestep))
     disp = np.zeros(len(PULL_DIRECTIONS))
     work = mujoco.MjData(m)
     for i, u_s in enumerate(PULL_DIRECTIONS):
         mujoco.mj_copyData(work, m, saved)
-        r_bus = work.xmat[hm.bus_body].reshape(3, 3)
-        r0 = r_bus.T @ (work.xipos[hm.rock_body] - work.xpos[hm.bus_body])
-        f_n = r_bus @ (mass * c.pull_accel * u_s)
+        r_bus = work.xmat[bus_body].reshape(3, 3)
+        r0 = r_bus.T @ (work.xipos[rock_body] - work.xpos[bus_body])
+        f_n = r_bus @ (mass * controller.pull_accel * u_s)
         work.xfrc_applied[:] = 0.0
-        work.xfrc_applied[hm.rock_body, :3] = f_n
-        work.xfrc_applied[hm.bus_body, :3] = -f_n
+        work.xfrc_applied[rock_body, :3] = f_n
+        work.xfrc_applied[bus_body, :3] = -f_n
         mujoco.mj_step(m, work, n_steps)
-        r_bus = work.xmat[hm.bus_body].reshape(3, 3)
-        r1 = r_bus.T @ (work.xipos[hm.rock_body] - work.xpos[hm.bus_body])
+        r_bus = work.xmat[bus_body].reshape(3, 3)
+        r1 = r_bus.T @ (work.xipos[rock_body] - work.xpos[bus_body])
         disp[i] = float(np.linalg.norm(r1 - r0))
-    return bool(np.all(disp < limit)), disp
+    return disp
 
 
 def run_capture(
