@@ -259,6 +259,15 @@ class FilterResult:
     extra: dict = field(default_factory=dict)
 
 
+def is_positive_definite(P: np.ndarray) -> bool:
+    """True when the symmetric part of ``P`` has a Cholesky factor (a usable covariance)."""
+    try:
+        np.linalg.cholesky(0.5 * (P + P.T))
+    except np.linalg.LinAlgError:
+        return False
+    return True
+
+
 def _augment18(x12: np.ndarray, P12: np.ndarray, mu: float) -> tuple[np.ndarray, np.ndarray]:
     # acceleration states consistent with the positions: a = g(r), P_a = G P_r G^T
     J = np.zeros((18, 12))
@@ -479,10 +488,8 @@ class NavFilter:
             raise ValueError(f"x0 must be (12,) and P0 (12, 12), got {x0.shape}, {P0.shape}")
         if not np.all(np.isfinite(x0)) or not np.all(np.isfinite(P0)):
             raise ValueError("x0 and P0 must be finite")
-        try:
-            np.linalg.cholesky(0.5 * (P0 + P0.T))
-        except np.linalg.LinAlgError:
-            raise ValueError("P0 must be symmetric positive definite") from None
+        if not is_positive_definite(P0):
+            raise ValueError("P0 must be symmetric positive definite")
         s = self.spec
         n = s.n_states
         xi, Pi = self._initial(x0, P0)

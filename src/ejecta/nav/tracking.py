@@ -25,6 +25,7 @@ from ejecta.nav.filters import (
     NavFilter,
     concat_results,
     get_filter,
+    is_positive_definite,
 )
 from ejecta.nav.scenario import Truth, make_truth
 from ejecta.seeding import case_rng
@@ -237,14 +238,6 @@ def track(
     )
 
 
-def _positive_definite(P: np.ndarray) -> bool:
-    try:
-        np.linalg.cholesky(0.5 * (P + P.T))
-    except np.linalg.LinAlgError:
-        return False
-    return True
-
-
 def _run_with_maneuvers(
     nf: NavFilter,
     times: np.ndarray,
@@ -270,7 +263,7 @@ def _run_with_maneuvers(
         parts.append(r)
         x = r.x[-1].copy()
         P = r.P[-1].copy()
-        if dv is not None and not r.lost and not _positive_definite(P):
+        if dv is not None and not r.lost and not is_positive_definite(P):
             # the leg ended on a propagation step, which the kernel's health check (run after
             # updates) does not see: the same verdict as the kernel's, not a crash of the run
             r.lost, r.status, r.t_lost = True, STATUS_NAMES[STATUS_LOST_PD], float(times[cut])
