@@ -217,13 +217,8 @@ def design_overrides(values: dict[str, Any], base: MissionScenario) -> dict[str,
     (Tsiolkovsky with the terminal's Isp); the mass ledger of every sortie enforces the real
     propellant.
     """
-    members = GRAPPLER_SETS[values["grapplers"]]
-    if members:
-        dry = BUS_MASS_KG
-    else:
-        from ejecta.grappler.designs import FAMILY
-
-        dry = BUS_MASS_KG + sum(d.mass_kg() for d in FAMILY)
+    members = GRAPPLER_SETS[values["grapplers"]]  # never empty: one member a daughter
+    dry = BUS_MASS_KG
     from ejecta.grappler.designs import get_design
 
     heaviest = dry + max((get_design(m).mass_kg() for m in members), default=0.0)
