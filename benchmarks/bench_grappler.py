@@ -95,6 +95,30 @@ def controller_only(sc) -> tuple[float, float]:
     return d.time / wall, d.time
 
 
+def mujoco_share(sc) -> tuple[float, float, float]:
+    """One full capture with ``mujoco.mj_step`` timed inside it: (sim s / wall s of the capture,
+    sim s / wall s of its ``mj_step`` calls alone, their share of the wall time).
+
+    The anchor that shares the capture's states exactly: what MuJoCo alone costs on the
+    trajectory ours follows (deployment, close, hold, and the nine pulls on the held scene).
+    The wrapper adds ~0.1 us a call (the capture makes ~10^3 calls).
+    """
+    spent = [0.0]
+    step = mujoco.mj_step
+
+    def timed(m, d, n=1):
+        t0 = time.perf_counter()
+        step(m, d, n)
+        spent[0] += time.perf_counter() - t0
+
+    mujoco.mj_step = timed
+    try:
+        r = run_capture(sc)
+    finally:
+        mujoco.mj_step = step
+    return r["realtime_factor"], r["sim_time_s"] / spent[0], spent[0] / r["wall_time_s"]
+
+
 def _paired_ratio(a, b, rng):
     """Median of the per-case ratios b/a and its bootstrap 95 % interval (cases resampled)."""
     import numpy as np
@@ -212,6 +236,8 @@ def main() -> int:
     rt_ctl = max(controller_only(sc)[0] for _ in range(repeats))
     bare = max(bare_stepping(sc, 2.0 if args.quick else 5.0) for _ in range(repeats))
     held = max(bare_held(sc, 1.0 if args.quick else 2.0) for _ in range(repeats))
+    # Best of the repeats by the capture's own rate; the share belongs to that run.
+    share = max((mujoco_share(sc) for _ in range(repeats)), key=lambda x: x[0])
     out.update(
         timestep_s=full[0]["timestep_s"],
         design=full[0]["design"],
@@ -221,6 +247,8 @@ def main() -> int:
         bare_mj_step_sim_s_per_wall_s=bare,
         bare_mj_step_held_sim_s_per_wall_s=held,
         ratio_full_to_bare=rt_full / bare,
+        in_run_mj_step_sim_s_per_wall_s=share[1],
+        in_run_mj_step_share_of_wall=share[2],
         target=TARGET_SIM_S_PER_WALL_S,
     )
     print(
@@ -235,6 +263,12 @@ def main() -> int:
         ("anchor: bare mj_step, held rock", held),
     ):
         print(f"{label:38s} {v:12.1f} {v / bare:8.3f} {v / held:8.3f}")
+    print(
+        f"anchor: MuJoCo inside our capture: its mj_step calls alone run at {share[1]:.1f} sim s "
+        f"per wall s, {100 * share[2]:.0f} % of the capture's wall time (capture {share[0]:.1f}; "
+        f"ours / MuJoCo-in-run {share[0] / share[1]:.2f}): the {TARGET_SIM_S_PER_WALL_S:.0f} "
+        f"target needs MuJoCo itself above it on these states"
+    )
     if args.sweep:
         from ejecta.grappler.envelope import family_cases, run_cases, run_family_case
 

@@ -509,8 +509,9 @@ class NavFilter:
             s.model, xi, Pi, times, z_p, z_b, valid, K_sched, False, s.form, self.gate
         )
         if n == 18:
+            # one gather of the 12 x 12 block (two chained fancy indexes copied 3x the data)
             X = X[:, _IDX12_OF_18]
-            Ph = Ph[:, _IDX12_OF_18][:, :, _IDX12_OF_18]
+            Ph = Ph[:, _IDX12_OF_18[:, None], _IDX12_OF_18[None, :]]
         return FilterResult(
             times=times,
             x=np.ascontiguousarray(X),
