@@ -13,7 +13,11 @@ Side by side in one process, on the design the mission sends for the issue's che
 * anchor, held rock - bare ``mj_step`` from the end of the hold phase (the rock caged, 4-16
   contacts, the state the cage test and most of a capture are in): what MuJoCo alone costs in
   the contact-rich states a capture spends its time in, so the gap between "ours" and it is our
-  own overhead.
+  own overhead;
+* anchor, MuJoCo inside our capture - the ``mj_step`` calls of one full capture timed where
+  they run (:func:`mujoco_share`): MuJoCo's own rate on exactly the states ours visits. Measured
+  (check rock, 2 ms step, machine shared with one other job): 38.6-40.9 sim s per wall s, 67 %
+  of the capture's wall time, so a capture with no overhead at all would sit at the target.
 
 Where the time goes (issue 14, item 5; cProfile and MuJoCo's timers on the check case, before
 this round): ``mj_step`` was ~85 % of a capture's wall time (per step: narrow phase of the rock
@@ -35,10 +39,11 @@ Prints the ratios and exits non-zero when ours is below the target of
 
 ``--convergence N`` also runs the timestep study of issue 14 item 1 on N contacts drawn from the
 paper population (seed 123; each at its geometric step, at half of it, and at the geometric step
-with the rock's initial offset moved by 0.1 um) and prints how many outcomes change (with the
-Wilson interval; target <= 2 %) and how much the peak force and pressure move: per case (the
-issue's 10 %) and as the median of the paired ratios with a bootstrap interval (the numbers
-quoted in ``tests/grappler/test_grappler_convergence.py``; N = 50 takes ~3-6 min).
+with the rock's initial offset moved by 0.1 um and by 10 um, :data:`PERTURBATIONS`) and prints
+how many outcomes change (with the Wilson interval; target <= 2 %) and how much the peak force
+and pressure move: per case (the issue's 10 %), and over the population as the median of the
+paired ratios and the ratios of the means and 90th percentiles, with paired bootstrap intervals
+(the numbers quoted in ``tests/grappler/test_grappler_convergence.py``; N = 100 takes ~8 min).
 
 Usage: ``.venv/bin/python benchmarks/bench_grappler.py [--quick] [--sweep] [--convergence N]``;
 writes ``results/bench/grappler.json``.
@@ -128,8 +133,15 @@ def _paired_ratio(a, b, rng):
     return float(np.median(ratio)), [float(x) for x in np.quantile(boot, [0.025, 0.975])]
 
 
-def convergence_rows(n: int) -> list[tuple[dict, dict, dict]]:
-    """(geometric step, half step, geometric step nudged by 0.1 um) for ``n`` paper contacts."""
+#: Perturbations of the convergence study, beside the geometric step (column 0): the half step,
+#: and the rock's initial lateral offset moved by 0.1 um and by 10 um (the terminal phase
+#: delivers the offset to ~2.4 mm rms, ``bench_terminal``: 10 um is 240x finer than what the
+#: mission can know of a contact).
+PERTURBATIONS = (("halving", None), ("nudge", 1e-7), ("nudge10um", 1e-5))
+
+
+def convergence_rows(n: int) -> list[tuple[dict, ...]]:
+    """(geometric step, then one run per :data:`PERTURBATIONS`) for ``n`` paper contacts."""
     import math
 
     from ejecta.grappler.model import geometric_timestep
@@ -149,24 +161,38 @@ def convergence_rows(n: int) -> list[tuple[dict, dict, dict]]:
         off = float(pts["offset_m"][i])
         sc = scenario_with(offset=off, **kw)
         h = geometric_timestep(sc)
-        rows.append(
-            (
-                run_capture(sc),
-                run_capture(sc, **{"sim.timestep": 0.5 * h}),
-                run_capture(scenario_with(offset=off + 1e-7, **kw)),
-            )
-        )
+        row = [run_capture(sc)]
+        for _, nudge in PERTURBATIONS:
+            if nudge is None:
+                row.append(run_capture(sc, **{"sim.timestep": 0.5 * h}))
+            else:
+                row.append(run_capture(scenario_with(offset=off + nudge, **kw)))
+        rows.append(tuple(row))
     return rows
 
 
+def _mean_last(x):
+    import numpy as np
+
+    return np.mean(x, axis=-1)
+
+
+def _p90_last(x):
+    import numpy as np
+
+    return np.quantile(x, 0.9, axis=-1)
+
+
 def convergence_study(n: int) -> dict[str, object]:
-    """Halving the step vs a 0.1 um nudge of the initial offset on ``n`` paper contacts.
+    """Halving the step against nudges of the initial offset on ``n`` paper contacts.
 
     Outcomes: cases whose captured / crushed result changes (issue: <= 2 %), with the Wilson
     95 % interval. Peak force and pressure, per case (the issue's reading: every case within
-    10 %): the fraction of cases within 10 % and the median |change|; and, as the robust
-    statistic of a chaotic quantity, the median of the paired ratios (half step / geometric
-    step) with its bootstrap 95 % interval, and the ratio of the set medians.
+    10 %): the fraction of cases within 10 % and the median |change|. A nudge of the initial
+    state far below what the mission can know moving single peaks as much as halving the step
+    does marks the single peak as chaotic. Population figures, the ones a chaotic quantity
+    has: the ratios of the means and of the 90th percentiles over the cases, and the median of
+    the paired ratios, each with a paired bootstrap 95 % interval (cases resampled).
     """
     import numpy as np
 
@@ -180,14 +206,18 @@ def convergence_study(n: int) -> dict[str, object]:
             r[0]["captured"] != r[j]["captured"] or r[0]["crushed"] != r[j]["crushed"] for r in rows
         )
 
-    out: dict[str, object] = {"n": n, "changed_halving": changed(1), "changed_nudge": changed(2)}
+    names = [name for name, _ in PERTURBATIONS]
+    out: dict[str, object] = {"n": n}
+    for j, name in enumerate(names, start=1):
+        out[f"changed_{name}"] = changed(j)
     lo, hi = wilson_interval(np.array([changed(1)]), np.array([n]))
     out["changed_halving_wilson95"] = [float(lo[0]), float(hi[0])]
-    out["captured"] = [sum(bool(r[j]["captured"]) for r in rows) for j in range(3)]
+    out["captured"] = [sum(bool(r[j]["captured"]) for r in rows) for j in range(len(names) + 1)]
+    idx = rng.integers(0, n, size=(2000, n))
     for key in ("peak_contact_force_n", "peak_contact_pressure_pa"):
         a = np.array([r[0][key] for r in rows])
         ok = a > 0
-        for j, name in ((1, "halving"), (2, "nudge")):
+        for j, name in enumerate(names, start=1):
             b = np.array([r[j][key] for r in rows])
             ok_j = ok & (b > 0)
             lr = np.log(b[ok_j] / a[ok_j])
@@ -199,23 +229,33 @@ def convergence_study(n: int) -> dict[str, object]:
             out[f"{pre}_paired_median_ratio"] = med
             out[f"{pre}_paired_median_ratio_ci95"] = ci
             out[f"{pre}_set_median_pct"] = 100 * (np.median(b) / np.median(a) - 1)
+            for stat, fn in (("mean", _mean_last), ("p90", _p90_last)):
+                out[f"{pre}_{stat}_ratio"] = float(fn(b) / fn(a))
+                boot = fn(b[idx]) / fn(a[idx])
+                out[f"{pre}_{stat}_ratio_ci95"] = [
+                    float(x) for x in np.quantile(boot, [0.025, 0.975])
+                ]
     print(
         f"convergence on {n} paper contacts: outcomes changed by halving the step "
         f"{out['changed_halving']} ({100 * out['changed_halving'] / n:.1f} %, Wilson 95 % "
         f"[{100 * lo[0]:.1f}, {100 * hi[0]:.1f}] %; target <= 2 %), by a 0.1 um nudge "
-        f"{out['changed_nudge']}; captured {out['captured']} (step, half, nudged)"
+        f"{out['changed_nudge']}, by a 10 um nudge {out['changed_nudge10um']}; captured "
+        f"{out['captured']} (step, {', '.join(names)})"
     )
     for key in ("peak_contact_force_n", "peak_contact_pressure_pa"):
-        for name in ("halving", "nudge"):
+        for name in names:
             pre = f"{key}_{name}"
             lo_, hi_ = out[f"{pre}_range_pct"]
             c_lo, c_hi = out[f"{pre}_paired_median_ratio_ci95"]
+            m_lo, m_hi = out[f"{pre}_mean_ratio_ci95"]
+            q_lo, q_hi = out[f"{pre}_p90_ratio_ci95"]
             print(
-                f"  {key} {name:8s}: per case {lo_:+.0f} .. {hi_:+.0f} %, within 10 % "
+                f"  {key} {name:9s}: per case {lo_:+.0f} .. {hi_:+.0f} %, within 10 % "
                 f"{100 * out[f'{pre}_within10_fraction']:.0f} % of cases, median |change| "
                 f"{out[f'{pre}_median_abs_pct']:.0f} %; paired median ratio "
-                f"{out[f'{pre}_paired_median_ratio']:.3f} [{c_lo:.3f}, {c_hi:.3f}], set median "
-                f"{out[f'{pre}_set_median_pct']:+.1f} %"
+                f"{out[f'{pre}_paired_median_ratio']:.3f} [{c_lo:.3f}, {c_hi:.3f}]; mean ratio "
+                f"{out[f'{pre}_mean_ratio']:.3f} [{m_lo:.3f}, {m_hi:.3f}]; p90 ratio "
+                f"{out[f'{pre}_p90_ratio']:.3f} [{q_lo:.3f}, {q_hi:.3f}]"
             )
     return out
 

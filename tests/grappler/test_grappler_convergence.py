@@ -1,30 +1,29 @@
 """Timestep convergence (issue 14, item 1): a regression guard on eight seeded captures
 (family members xs, s and m; 6 mm - 3.5 cm rocks), and what is and is not converged.
 
-Measured with ``benchmarks/bench_grappler.py --convergence 50`` (50 contacts drawn from the
+Measured with ``benchmarks/bench_grappler.py --convergence 100`` (100 contacts drawn from the
 paper population, members s and m; each at its geometric step, at half of it, and at the
-geometric step with the rock's initial offset moved by 0.1 um):
+geometric step with the rock's initial offset moved by 0.1 um and by 10 um):
 
-* outcomes: halving the step changes 0 of 50 (Wilson 95 % [0, 7.1] %; the issue's limit is
-  2 %), the nudge 0 of 50; 50 of 50 captured at each. Before the hold went on until the rock is
-  quiet (``controller.hold_time_max``, ``damp_margin``) halving changed 3 of 50: loosely caged
-  1 cm rocks judged at 0.32-0.36 rad/s against the 0.3 rad/s tolerance. Here: none of eight
-  changes (asserted);
+* outcomes: halving the step changes 0 of 100 (Wilson 95 % [0, 3.7] %; the issue's limit is
+  2 %), either nudge 0 of 100; 100 of 100 captured in each run. A separate 40-contact draw
+  (h, h/2, h/4) changed 1 of 40 at each halving. Here: none of eight changes (asserted);
 * peak force (``peak_contact_force_n``, the largest 20 ms average of the total normal force on
-  the rock), per case: NOT converged to 10 % - only 10 % of the 50 cases are within 10 %
-  (median |change| 56 %), and no definition tried converges per case (earlier rounds: 20-100 ms
-  averages, moving medians, sustained peaks, the first impact's momentum change). The peak is
-  set by which link squeezes the rock against a locked one during deployment, and when; at the
-  half step and at a quarter of it single peaks still move by a median 57 % (22 cases), so it is
-  not a step that is too coarse but a quantity that single trajectories do not pin down. As a
-  robust statistic, the median of the paired ratios (half / geometric step) is 0.78, bootstrap
-  95 % [0.61, 1.01]: the 10 % is NOT met for the force either;
-* peak contact pressure (the crush test, ~ F^(1/3)): 48 % of cases within 10 %, paired median
-  ratio 0.92 [0.87, 1.01], set median -9.6 %: within 10 % as a statistic, not per case.
-  Asserted on the eight cases here: the paired median ratio within 10 % (measured 0.95);
-* the 0.1 um nudge at the geometric step leaves most captures unchanged (80 % of peak forces
-  within 10 %) but moves some single peaks by -41 .. +148 %: single peaks are sensitive to
-  the initial state as well as to the step (asserted: some of the eight move by > 10 %).
+  the rock), per case: NOT converged to 10 %. Halving leaves 7 % of the cases within 10 %
+  (median |change| 82 %), and a 10 um nudge of the initial offset, 240x finer than the 2.4 mm
+  the terminal phase delivers, leaves 20 % within 10 % (median |change| 45 %): a single
+  trajectory's peak is chaotic, set by which link squeezes the rock against a locked one and
+  when. Over the population it is NOT converged either: the paired median ratio is 0.76
+  (bootstrap 95 % [0.66, 0.97]) for h/2 against h and 0.80 [0.63, 1.02] for h/4 against h/2
+  (40 contacts), while the 10 um nudge gives 0.99 [0.92, 1.08]: each halving lowers the peaks
+  by ~20 %, so the geometric step over-estimates them (conservative for the crush test);
+* peak contact pressure (the crush test, ~ F^(1/3)): 30 % of cases within 10 %, paired median
+  ratio 0.92 [0.89, 0.96] for h/2 against h and 0.95 [0.88, 1.01] for h/4 against h/2 (mean
+  ratios 0.94 and 0.96): within 10 % as a population statistic, not per case. Asserted on the
+  eight cases here: the paired median ratio within 10 % (measured 0.95);
+* the 0.1 um nudge at the geometric step leaves 74 % of peak forces within 10 % but moves some
+  single peaks by -61 .. +421 %: single peaks are sensitive to the initial state as well as to
+  the step (asserted: some of the eight move by > 10 %).
 """
 
 import numpy as np

@@ -28,11 +28,13 @@ compression to half the Hertzian impact duration (:func:`hertz_impact`) at the l
 speed.
 
 Convergence (``tests/grappler/test_grappler_convergence.py``, ``benchmarks/bench_grappler.py
---convergence 50``): a single trajectory's peak force is not a converged quantity - halving the
-step moves it by a median 56 % over 50 paper contacts (10 % of the cases within 10 %), and
-still by a median 57 % between the half and the quarter step; the median of the paired ratios
-is 0.78 [0.61, 1.01] (bootstrap 95 %). The peak pressure, which the crush test uses (~ F^(1/3)),
-moves by a median 12 % per case, paired median ratio 0.92 [0.87, 1.01], set median -9.6 %.
+--convergence 100``): a single trajectory's peak force is not a converged quantity - halving the
+step moves it by a median 82 % over 100 paper contacts (7 % of the cases within 10 %), and a
+10 um nudge of the rock's initial offset by a median 45 %. Over the population each halving
+lowers the peaks (paired median ratio 0.76 [0.66, 0.97] for h/2 against h, 0.80 [0.63, 1.02]
+for h/4 against h/2): the geometric step over-estimates peak forces by ~20 % (conservative).
+The peak pressure, which the crush test uses (~ F^(1/3)), moves by a median 16 % per case,
+paired median ratio 0.92 [0.89, 0.96] (h/2 against h) and 0.95 [0.88, 1.01] (h/4 against h/2).
 """
 
 from __future__ import annotations
