@@ -10,8 +10,9 @@
 
 Targets (printed beside each figure; exit status 1 when one is missed, 2 when an anchor or the
 v20 shape is missing -- no silent fallback): fast model >= 1e6 accelerations/s on 2 threads in
-every altitude band (0 m, 0-10 m, 10-50 m, 1.3-1.5 R_B where grid and harmonics blend, 1.5-10
-R_B; the slowest band is the target figure) and max relative error <= 1e-3 against the exact
+every altitude band (0 m, 0-10 m, 10-50 m, 1.3-1.5 R_B, the grid/harmonics blend shell
+r_in-r_out (2.0-2.1 R_B by default since issue 20; it was 1.35-1.45 R_B, inside the 1.3-1.5 band),
+1.5-10 R_B; the slowest band is the target figure) and max relative error <= 1e-3 against the exact
 polyhedron at every altitude from 0 m to 10 R_B (issue 20); the exact polyhedron agrees with
 Basilisk and with ESA polyhedral-gravity to 1e-9.
 
@@ -191,6 +192,9 @@ def bench_fast(body, n_pts, n_err, rng):
         "1.3-1.5 R_B": _points(rng, nb, 1.3 * rb, 1.5 * rb),
         "1.5-10 R_B": _points(rng, nb, 1.5 * rb, 10 * rb),
     }
+    # The blend shell itself (grid + series both evaluated there), wherever the options put it.
+    r_in, r_out = fast.options["r_in"], fast.options["r_out"]
+    bands[f"blend {r_in:g}-{r_out:g} R_B"] = _points(rng, nb, r_in * rb, r_out * rb)
     out["bands_2threads_per_s"] = {}
     out["bands_per_cpu_s"] = {}
     for name, q in bands.items():
@@ -204,7 +208,8 @@ def bench_fast(body, n_pts, n_err, rng):
         p = _surface_offsets(body, rng, n_err, alt)
         p = p[~body.is_inside(p)]
         errs[f"alt_{alt:g}m"] = fast.error_stats(p, poly)["max"]
-    for f in (1.1, 1.3, 1.4, 1.5, 2.0, 5.0, 10.0):
+    mid = 0.5 * (r_in + r_out)  # the blend's largest error: (U_h - U_g) s'(r) peaks there
+    for f in sorted({1.1, 1.3, 1.4, 1.5, 2.0, mid, 5.0, 10.0}):
         errs[f"r_{f:g}RB"] = fast.error_stats(_points(rng, n_err, f * rb, f * rb), poly)["max"]
     out["max_rel_error"] = errs
     out["max_rel_error_overall"] = max(errs.values())

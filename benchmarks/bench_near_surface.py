@@ -172,6 +172,8 @@ def main(argv: list[str] | None = None) -> int:
             ("old-grid", {"near_field": False, "exact_below": 0.0}),
             ("old-shell", {"near_field": False}),
         ):
+            # The former fields also had the former grid extent (to 1.45 R_B; 2.1 since).
+            opts = {**opts, "r_in": 1.35, "r_out": 1.45}
             t = time.perf_counter()
             models[name] = FastGravity(shape, **opts)
             m = models[name]

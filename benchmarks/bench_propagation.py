@@ -25,15 +25,29 @@ C. heyoka (issue 20 item 5): what a navigation filter's prediction or a guidance
 
 Targets (issue 20; exit 1 when one is missed, exit 2 when heyoka cannot be imported):
 ``propagate_batch`` on 2 threads >= 20x faster than A and >= 5x faster than B, at the same
-tolerance; identical impact facets; and at our impact times, our position within max(5 mm,
-2 x SciPy's own error) of a reference integration at rtol / 1000 (SciPy, same kernel). The
-former fixed limit (SciPy's position within 5 mm of the surface at our impact times) was our
-own and not physical: both are DOP853 at rtol 1e-10, whose global error grows with the flight,
-so the limit is now scaled by SciPy's own error on the same particle. Measured (issue 20, 200
-particles): median errors alike (ours 1.9e-5 m, SciPy 1.5e-5 m), but on the worst particle (a
-44 h flight, 164 of our steps) ours is 3.1 cm from the reference and SciPy 6.6 mm: our step
-control is looser than SciPy's at the same rtol on long flights (fewer steps), a real gap, not
-chaos alone. The gap to the surface is still printed.
+tolerance; identical impact facets; and accuracy comparable to SciPy's at the same tolerance:
+
+D. smooth field (the exact polyhedron, analytic outside the body): the longest impact flights
+   integrated to 95 % of their flight time (still above the surface) by both at the benchmark
+   rtol, against SciPy at rtol / 1000. Per particle our error is within a factor ERR_FACTOR of
+   SciPy's (same step control: measured the same to 2 digits on every particle).
+E. the fast field, at our impact times, against SciPy at rtol / 1000, for rtol x JITTER: the
+   median, 90 % and 99 % points of our error distribution (impacts x jitters) within ERR_FACTOR
+   of SciPy's. The fast field is C^1 (cubic B-splines, knots every 2.4-7 m near the body),
+   which DOP853's error estimate cannot see, so on long flights each integrator's error is a
+   draw from a heavy-tailed distribution that changes with the tolerance: a per-particle
+   comparison at one rtol is a coin toss in the tail. Measured (issue 20, 103 impacts): with
+   the grid to 1.45 R_B (5 jitters), SciPy's own error on the 44 h flight went from 1.7e-5 m
+   to 2.1e-2 m under a 3 % change of rtol, and on the exact polyhedron (smooth) both errors
+   were ~1e-6 m and equal to 2 digits on every particle; with the grid to 2.1 R_B (the
+   default since; 3 jitters) the 50 / 90 / 99 % points are 1.9e-5 / 6.1e-4 / 4.8e-3 m (ours)
+   and 1.8e-5 / 5.2e-4 / 8.3e-3 m (SciPy), max 2.6e-2 / 1.8e-2 m. The max and the worst
+   per-particle ratio are printed, not targets. The step control is SciPy's (error norm,
+   factors, exponent and, since issue 20, the initial step's exponent 1/8 of SciPy's
+   ``select_initial_step`` for the error estimator's order 7: before, 1/9 gave a 31 % larger
+   first step and different steps thereafter); the earlier reading "our DOP853 takes 0.6x
+   SciPy's steps" compared our accepted steps with SciPy's nfev / 12, which counts rejected
+   steps too (164 accepted steps against SciPy's 159 on the 44 h flight).
 
     .venv/bin/python benchmarks/bench_propagation.py [--quick] [--n 200] [--gravity fast]
 """
@@ -55,12 +69,17 @@ from ejecta.body import Body
 from ejecta.core import surface as S
 from ejecta.dynamics import Outcome, eom, propagate_batch, surface_grid
 
-#: The reference for the impact check integrates at rtol / REF_TIGHTEN (and atol likewise).
+#: The references of checks D and E integrate at rtol / REF_TIGHTEN (and atol likewise).
 REF_TIGHTEN = 1e3
-#: Our impact point may be this far from the reference, or ERR_FACTOR x SciPy's own distance
-#: from it at the benchmark tolerance, whichever is larger (half the smallest 1 cm particle).
-IMPACT_FLOOR_M = 5e-3
+#: Our error may be this factor times SciPy's (D: per particle; E: per quantile).
 ERR_FACTOR = 2.0
+#: E: both integrate at rtol times each of these (the error distribution, not one draw).
+JITTER = (1.0, 0.97, 1.03)
+#: E: the quantiles of the error distributions compared.
+QUANTILES = (0.5, 0.9, 0.99)
+#: D: this many of the longest impact flights, to this fraction of their flight time.
+N_SMOOTH = 8
+SMOOTH_FRACTION = 0.95
 
 
 def launches(body, n, seed=20190106):
@@ -266,6 +285,42 @@ def heyoka_section(body, rtol, quick, compact_sh=False):
     return out
 
 
+def smooth_field_check(body, r0, v0, t_imp, rtol, atol):
+    """D: ours and SciPy (same kernel) on the exact polyhedron, smooth outside the body: the
+    N_SMOOTH longest flights to SMOOTH_FRACTION of their (fast-field) impact time, each against
+    SciPy at rtol / REF_TIGHTEN; ``max_factor`` is the largest per-particle error ratio either
+    way (1 when both integrators are the same algorithm)."""
+    k = min(N_SMOOTH, len(t_imp))
+    if k == 0:
+        return {"n": 0, "err_ours_m": [], "err_scipy_m": [], "max_factor": 1.0}
+    sel = np.argsort(t_imp)[::-1][:k]
+    t_end = SMOOTH_FRACTION * t_imp[sel]
+    poly = body.gravity_model("polyhedron")
+    kern, data, w = poly.kernel, poly.kernel_data, body.spin_rate
+
+    def f(t, y):
+        c, s = np.cos(w * t), np.sin(w * t)
+        ab = np.empty(3)
+        kern(np.array([c * y[0] + s * y[1], -s * y[0] + c * y[1], y[2]]), data, ab)
+        return np.array([y[3], y[4], y[5], c * ab[0] - s * ab[1], s * ab[0] + c * ab[1], ab[2]])
+
+    ours = propagate_batch(
+        body, r0[sel], v0[sel], t_end, gravity=poly, rtol=rtol, atol=atol, surface=False,
+        escape_radius=1e9,
+    )  # fmt: skip
+    sp = scipy_run(f, r0[sel], v0[sel], t_end, rtol, atol)[0]
+    ref = scipy_run(f, r0[sel], v0[sel], t_end, rtol / REF_TIGHTEN, atol / REF_TIGHTEN)[0]
+    e_o = np.linalg.norm(ours.r_end_N - ref, axis=1)
+    e_s = np.linalg.norm(sp - ref, axis=1)
+    return {
+        "n": int(k),
+        "t_end_s": t_end.tolist(),
+        "err_ours_m": e_o.tolist(),
+        "err_scipy_m": e_s.tolist(),
+        "max_factor": float(np.exp(np.abs(np.log(e_o / e_s)).max())),
+    }
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="40 particles, one repeat")
@@ -332,18 +387,30 @@ def main():
     gap = np.array([g for g, _ in gf])
     # The facet under SciPy's position at our impact time against our impact facet.
     same_facet = np.array([f for _, f in gf]) == res2.impact_facet[hit]
-    # Tolerance-scaled check: a reference at rtol / REF_TIGHTEN (SciPy, same kernel) to our
-    # impact times; our impact point's distance from it against SciPy's own distance from it
-    # at the benchmark tolerance. Both are DOP853 at the same rtol, so their global errors
-    # (which grow with flight time) should be alike.
+    # E: error distributions on the fast field at our impact times, rtol x JITTER, against a
+    # reference at rtol / REF_TIGHTEN (SciPy, same kernel); ours without surface events to the
+    # same times for the jittered tolerances (at JITTER[0] = 1 the impact run itself).
     ih = np.flatnonzero(hit)
     end_ref, t_ref, _ = scipy_run(
         f_kernel, r0[ih], v0[ih], res2.t_end[ih], args.rtol / REF_TIGHTEN, atol / REF_TIGHTEN
     )
-    err_ours = np.linalg.norm(res2.r_end_N[ih] - end_ref, axis=1)
-    err_scipy = np.linalg.norm(end_sp[ih] - end_ref, axis=1)
-    allowed = np.maximum(IMPACT_FLOOR_M, ERR_FACTOR * err_scipy)
-    worst = int(np.argmax(err_ours / allowed)) if ih.size else 0
+    err_ours = np.empty((len(JITTER), ih.size))
+    err_scipy = np.empty((len(JITTER), ih.size))
+    for j, k in enumerate(JITTER):
+        if k == 1.0:
+            e_o, e_s = res2.r_end_N[ih], end_sp[ih]
+        else:
+            e_o = propagate_batch(
+                body, r0[ih], v0[ih], res2.t_end[ih], gravity=model, rtol=k * args.rtol,
+                atol=k * atol, surface=False, escape_radius=1e9,
+            ).r_end_N  # fmt: skip
+            e_s = scipy_run(f_kernel, r0[ih], v0[ih], res2.t_end[ih], k * args.rtol, k * atol)[0]
+        err_ours[j] = np.linalg.norm(e_o - end_ref, axis=1)
+        err_scipy[j] = np.linalg.norm(e_s - end_ref, axis=1)
+    q_ours = np.quantile(err_ours, QUANTILES) if ih.size else np.zeros(len(QUANTILES))
+    q_scipy = np.quantile(err_scipy, QUANTILES) if ih.size else np.ones(len(QUANTILES))
+    worst = int(np.argmax(err_ours[0] / err_scipy[0])) if ih.size else 0
+    smooth = smooth_field_check(body, r0[ih], v0[ih], res2.t_end[ih], args.rtol, atol)
 
     counts = {o.name: int(np.sum(res2.outcome == o)) for o in Outcome}
     multi = int(np.sum((res2.outcome == Outcome.TIMEOUT) & (res2.revolutions > 1.0)))
@@ -387,17 +454,29 @@ def main():
             f" {int(res2.n_steps[iw])} steps"
         )
         print(
-            f"reference (SciPy rtol {args.rtol / REF_TIGHTEN:g}, {t_ref:.1f} s) at our impact"
-            f" times: ours median {np.median(err_ours):.2e} m, max {err_ours.max():.2e} m;"
-            f" SciPy at rtol {args.rtol:g} median {np.median(err_scipy):.2e} m, max"
-            f" {err_scipy.max():.2e} m"
+            f"E) fast field, reference SciPy rtol {args.rtol / REF_TIGHTEN:g} ({t_ref:.1f} s), at"
+            f" our impact times, rtol x {JITTER}: error quantiles {QUANTILES}"
         )
         print(
-            f"  worst ours / allowed: particle {ih[worst]} (flight"
-            f" {res2.t_end[ih[worst]] / 3600:.1f} h): ours {err_ours[worst]:.2e} m, SciPy"
-            f" {err_scipy[worst]:.2e} m, allowed max({IMPACT_FLOOR_M:g} m,"
-            f" {ERR_FACTOR:g} x SciPy's)"
+            "     ours "
+            + " ".join(f"{x:.2e}" for x in q_ours)
+            + f" m, max {err_ours.max():.2e} m; SciPy "
+            + " ".join(f"{x:.2e}" for x in q_scipy)
+            + f" m, max {err_scipy.max():.2e} m"
         )
+        print(
+            f"     largest ours / SciPy at rtol {args.rtol:g} (not a target): particle"
+            f" {ih[worst]} (flight {res2.t_end[ih[worst]] / 3600:.1f} h): ours"
+            f" {err_ours[0, worst]:.2e} m, SciPy {err_scipy[0, worst]:.2e} m"
+        )
+    print(
+        f"D) smooth field (exact polyhedron), {smooth['n']} longest impact flights to"
+        f" {SMOOTH_FRACTION:g} of their time: errors vs SciPy rtol / {REF_TIGHTEN:g}: ours "
+        + " ".join(f"{x:.1e}" for x in smooth["err_ours_m"])
+        + " m; SciPy "
+        + " ".join(f"{x:.1e}" for x in smooth["err_scipy_m"])
+        + f" m; max |log ratio| -> factor {smooth['max_factor']:.3f}"
+    )
     out = {
         "benchmark": "propagation",
         "machine": platform.platform(),
@@ -430,9 +509,13 @@ def main():
         "impact_gap_max_m": float(np.max(np.abs(gap))) if gap.size else None,
         "impact_facets_same": int(same_facet.sum()),
         "impacts": int(hit.sum()),
-        "impact_error_vs_reference_ours_max_m": float(err_ours.max()) if ih.size else None,
-        "impact_error_vs_reference_scipy_max_m": float(err_scipy.max()) if ih.size else None,
-        "impact_error_over_allowed_max": float((err_ours / allowed).max()) if ih.size else None,
+        "impact_error_jitter": list(JITTER),
+        "impact_error_quantiles": list(QUANTILES),
+        "impact_error_ours_quantiles_m": q_ours.tolist(),
+        "impact_error_scipy_quantiles_m": q_scipy.tolist(),
+        "impact_error_ours_max_m": float(err_ours.max()) if ih.size else None,
+        "impact_error_scipy_max_m": float(err_scipy.max()) if ih.size else None,
+        "smooth_field": smooth,
     }
     out["coast_heyoka"] = heyoka_section(body, args.rtol, args.quick)
     out["load_before"], out["load_after"] = load_before, machine_load("after")
@@ -440,11 +523,17 @@ def main():
     tg.check(f"A: scipy + model API / ours ({nt} threads)", t_api / t_sub2, ">=", 20.0, "x")
     tg.check(f"B: scipy + kernel / ours ({nt} threads)", t_sp / t2, ">=", 5.0, "x")
     if gap.size:
-        tg.check(
-            f"impacts: ours vs reference / max({IMPACT_FLOOR_M:g} m, {ERR_FACTOR:g} x SciPy's)",
-            float((err_ours / allowed).max()), "<=", 1.0, "",
-        )  # fmt: skip
+        for qq, xo, xs in zip(QUANTILES, q_ours, q_scipy, strict=True):
+            tg.check(
+                f"E: fast field, impact error {100 * qq:g} % point, ours / SciPy's",
+                float(xo / xs), "<=", ERR_FACTOR, "x",
+            )  # fmt: skip
         tg.check("impact facets differing from SciPy's", int((~same_facet).sum()), "<=", 0, "")
+    if smooth["n"]:
+        tg.check(
+            "D: smooth field, per-particle error ratio (ours vs SciPy, either way)",
+            smooth["max_factor"], "<=", ERR_FACTOR, "x",
+        )  # fmt: skip
     tg.report()
     out["targets"] = tg.as_dict()
     path = Path(args.out)

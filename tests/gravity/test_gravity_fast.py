@@ -157,3 +157,20 @@ def test_default_resolution_meets_1e3_from_surface_to_10_radii(body, tmp_path, m
     p = u * rng.uniform(1.0, 10.0, 2000)[:, None] * body.shape.max_radius
     worst = max(worst, fast.error_stats(p, poly)["max"])
     assert worst < 1e-3
+
+
+@pytest.mark.parametrize("n", [40, 177, 300])
+def test_locality_order_is_the_stable_argsort_of_the_cell_index(n):
+    # O(N) radix sort used to evaluate batches in grid-cell order: it must equal numpy's stable
+    # argsort of the row-major cell index, for grids needing two (n <= 256) and three passes,
+    # with points beyond the grid (clipped to the edge cells) and repeated cells.
+    from ejecta.core.field_grid import locality_order
+
+    rng = np.random.default_rng(n)
+    lo = np.array([-3.0, -2.0, -1.0])
+    inv_h = 2.0
+    p = lo + rng.uniform(-1.0, n / inv_h + 1.0, size=(5000, 3))
+    p[::7] = p[3]  # shared cells keep the caller's order
+    ijk = np.clip(np.floor((p - lo) * inv_h).astype(np.int64), 0, n - 1)
+    ref = np.argsort((ijk[:, 0] * n + ijk[:, 1]) * n + ijk[:, 2], kind="stable")
+    np.testing.assert_array_equal(locality_order(p, lo, inv_h, n), ref)

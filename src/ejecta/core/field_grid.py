@@ -310,6 +310,49 @@ def accel_potential_batch(p: np.ndarray, data: tuple, a: np.ndarray, u: np.ndarr
         u[k] = accel_potential_at(p[k], data, a[k])
 
 
+#: Digit width [bits] of the radix sort in :func:`locality_order` (4,096 counters a pass).
+_RADIX_BITS = 12
+
+
+@njit(cache=True)
+def locality_order(p: np.ndarray, lo: np.ndarray, inv_h: float, n: int) -> np.ndarray:
+    """The order (N,) of points p (N,3) by grid cell, row-major: an LSD radix sort, O(N).
+
+    Cells of the grid with origin ``lo`` [m], 1 / spacing ``inv_h`` [1/m] and ``n`` nodes a side;
+    points beyond the grid go to the edge cells. The sort is stable (within a cell the caller's
+    order is kept), so the order equals ``numpy.argsort(key, kind="stable")``; two passes of
+    :data:`_RADIX_BITS` bits cover grids of up to 256 nodes a side, three up to 4,096.
+    """
+    m = p.shape[0]
+    key = np.empty(m, dtype=np.int64)
+    for k in range(m):
+        c = 0
+        for d in range(3):
+            i = int(math.floor((p[k, d] - lo[d]) * inv_h))
+            c = c * n + min(max(i, 0), n - 1)
+        key[k] = c
+    order = np.arange(m)
+    tmp = np.empty(m, dtype=np.int64)
+    radix = 1 << _RADIX_BITS
+    count = np.empty(radix + 1, dtype=np.int64)
+    shift = 0
+    top = n * n * n
+    while (top >> shift) > 0:
+        count[:] = 0
+        for k in range(m):
+            count[((key[order[k]] >> shift) & (radix - 1)) + 1] += 1
+        for r in range(radix):
+            count[r + 1] += count[r]
+        for k in range(m):
+            i = order[k]
+            dgt = (key[i] >> shift) & (radix - 1)
+            tmp[count[dgt]] = i
+            count[dgt] += 1
+        order, tmp = tmp, order
+        shift += _RADIX_BITS
+    return order
+
+
 # ----------------------------------------------------------------------------------------------
 # Precomputation helpers
 # ----------------------------------------------------------------------------------------------

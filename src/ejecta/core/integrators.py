@@ -399,7 +399,10 @@ def _hermite5(
 def _initial_step(
     t: float, y: np.ndarray, tend: float, tol: Tolerances, model: Model, w: Work
 ) -> float:
-    """SciPy's ``select_initial_step`` (Hairer et al. Sec. II.4) for order 8."""
+    """SciPy's ``select_initial_step`` (Hairer et al. Sec. II.4) for DOP853.
+
+    SciPy passes the *error estimator's* order (7) to it, so the exponent is 1/8, not 1/9.
+    """
     f = w.f
     ytmp = w.ytmp
     ftmp = w.ftmp
@@ -430,7 +433,7 @@ def _initial_step(
     if d1 <= 1e-15 and d2 <= 1e-15:
         h1 = max(1e-6, h0 * 1e-3)
     else:
-        h1 = (0.01 / max(d1, d2)) ** (1.0 / 9.0)
+        h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
     return min(100.0 * h0, h1, length)
 
 

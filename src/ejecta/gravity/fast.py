@@ -44,15 +44,23 @@ evaluation):
    ``exact_below`` of the surface, handed over smoothly to the grid field.
 
 Measured error against the exact polyhedron (max relative acceleration error, default options,
-h = R_B / 40, seeded points per altitude, 300-400 per altitude): built-in shape (2,048 facets)
-<= 3.9e-4 from 0.5 m below the surface to 30 m, <= 1.3e-4 from 1 to 10 R_B; v20 (12,288
-facets) <= 3.8e-4 from -0.5 to 10 m, 1.1e-4 at 20 m, <= 1.5e-4 from 1 to 10 R_B (version 2, no
-fine layer: 6.3e-4 / 6.9e-4). Cost, v20 at the surface: 5.9e5-6.9e5 accelerations per
-CPU-second (batch API; 2.0e5 before; ~2x that on 2 free cores), see
-``benchmarks/bench_gravity.py`` for the figures per altitude band (the slowest is now the
-1.3-1.5 R_B grid/harmonics blend, 5.0e5 per CPU-second: the degree-20 series). Fine layer
-memory: float32, ~81 MB for Bennu at h / 3. Tests: tests/gravity/test_gravity_near_surface.py,
-test_gravity_fast.py.
+h = R_B / 40, ``benchmarks/bench_gravity.py``, 1,000 seeded points per altitude): built-in shape
+(2,048 facets) <= 4.6e-4 from 0 to 20 m, <= 2.2e-4 from 1 to 10 R_B; v20 (12,288 facets)
+<= 3.8e-4 from 0 to 10 m, 1.4e-4 at 20 m, <= 1.2e-4 from 1 to 10 R_B. The largest error beyond
+50 m is 1.2e-4-1.5e-4 in the middle of the grid/harmonics blend (2.05 R_B, both shapes: the
+blend's (U_h - U_g) s'(r) term amplifies the degree-10 series' truncation). Grid to 2.1 R_B
+(issue 20; it was 1.45 R_B, where the blend needed the degree-20 series): 177^3 float64
+coefficients (44 MB), cache file 235 MB (built-in); cold build 84 s CPU built-in, 336 s CPU
+v20 (215 s wall on 2 shared cores). Speed (batch API, ``bench_gravity.py``, 2 threads on 2
+unshared cores, load ~1-1.5; in brackets per CPU-second): v20 1.47e6 (7.5e5) at the surface,
+1.63e6 (8.5e5) from 0 to 10 m, 3.3e6 from 10 to 50 m, 4.6e6 from 1.3 to 1.5 R_B (was 1.3e6),
+2.3e6 (1.2e6) in the blend shell, 3.5e6 from 1.5 to 10 R_B; built-in 1.61e6 (8.5e5), 1.60e6
+(8.3e5), 2.6e6, 5.7e6, 2.7e6 (1.4e6), 4.6e6. Batches are put in grid-cell order by an O(N)
+radix sort (numpy's argsort and copies had cost ~20 % of a surface batch: 0.96e6 -> 1.47e6 on
+v20). The surface bands are the facet terms (~10 facets in window per point, each 3
+logarithms, an arctangent and 3 square roots): 7.5e5-8.5e5 per CPU-second, so 1e6/s needs
+both cores. Fine layer memory: float32, ~90 MB for Bennu at h / 3. Tests:
+tests/gravity/test_gravity_near_surface.py, test_gravity_fast.py.
 """
 
 from __future__ import annotations
@@ -141,7 +149,9 @@ class FastGravity(BatchKernelGravity):
         cost grows as h^-3; the near-surface error roughly as h.
     r_in, r_out : float
         Grid-only inside ``r_in * max_radius``, harmonics-only beyond ``r_out * max_radius``,
-        blended between (defaults 1.35, 1.45).
+        blended between (defaults 2.0, 2.1: the blend sits where the adaptive truncation needs
+        degree <= 10, not 20 as at 1.35 R_B; the grid beyond ``poly_radius`` holds the
+        degree-``node_degree`` series, so the extension is cheap to build).
     degree : int
         Harmonic degree used outside ``r_in`` (default 20; truncated adaptively with ``tol``).
     node_degree : int
@@ -186,8 +196,8 @@ class FastGravity(BatchKernelGravity):
         density: float | None = None,
         *,
         spacing: float | None = None,
-        r_in: float = 1.35,
-        r_out: float = 1.45,
+        r_in: float = 2.0,
+        r_out: float = 2.1,
         degree: int = 20,
         node_degree: int = 30,
         poly_radius: float = 1.25,
@@ -320,7 +330,8 @@ class FastGravity(BatchKernelGravity):
             np.ascontiguousarray(ss),
             rb,
             float(tol),
-            np.ascontiguousarray(csr[0], dtype=np.int64),
+            # int32 cell map: half the memory of int64 (the grid reaches 2.1 R_B).
+            np.ascontiguousarray(csr[0], dtype=np.int32),
             np.ascontiguousarray(csr[1], dtype=np.int64),
             np.ascontiguousarray(csr[2], dtype=np.int64),
             self._cell_lower_bounds(csr, lo),
@@ -363,7 +374,8 @@ class FastGravity(BatchKernelGravity):
         tmp = self.cache_path.with_suffix(f".tmp{os.getpid()}.npz")
         extra = {}
         if nsl is not None:
-            extra = {"ns_ptr": nsl[0], "ns_start": nsl[1], "ns_facets": nsl[2]}
+            # Cell maps as int32 (the loaders cast): the grid's cell maps are its largest arrays.
+            extra = {"ns_ptr": nsl[0].astype(np.int32), "ns_start": nsl[1], "ns_facets": nsl[2]}
         if fine is not None:
             extra.update(fine_coef=fine[0], fine_lo=fine[1])
         np.savez(
@@ -373,7 +385,7 @@ class FastGravity(BatchKernelGravity):
             lo=lo,
             C=cc,
             S=ss,
-            cell_ptr=csr[0],
+            cell_ptr=csr[0].astype(np.int32),
             cell_start=csr[1],
             cell_facets=csr[2],
             seconds=self.precompute_seconds,
@@ -678,9 +690,10 @@ class FastGravity(BatchKernelGravity):
         """``(a (N,3) [m/s^2], U (N,) [m^2/s^2])`` at (N, 3) body-fixed points [m].
 
         Batches of at least :data:`LOCALITY_SORT_MIN` points are evaluated in the order of
-        their grid cell (and put back in the caller's order), so that nearby points share the
-        cached grid coefficients and facet records; each point's result is independent of the
-        order (bit-identical).
+        their grid cell (:func:`ejecta.core.field_grid.locality_order`, an O(N) radix sort of
+        ~13 ns a point; numpy's argsort took ~50) and put back, so that
+        nearby points share the cached grid coefficients and facet records; each point's
+        result is independent of the order (bit-identical).
         """
         p = self._points(points)
         a = np.empty_like(p)
@@ -689,9 +702,9 @@ class FastGravity(BatchKernelGravity):
             self.batch_kernel(p, self.kernel_data, a, u)
             return a, u
         lo, inv_h, n = self.kernel_data[1], self.kernel_data[2], self.kernel_data[0].shape[0]
-        ijk = np.clip(((p - lo) * inv_h).astype(np.int64), 0, n - 1)
-        order = np.argsort((ijk[:, 0] * n + ijk[:, 1]) * n + ijk[:, 2])
-        q = np.ascontiguousarray(p[order])
+        order = _k.locality_order(p, lo, float(inv_h), int(n))
+        # gathered into a contiguous copy: faster than visiting p in order in place (measured)
+        q = p[order]
         aq = np.empty_like(q)
         uq = np.empty(len(q))
         self.batch_kernel(q, self.kernel_data, aq, uq)
