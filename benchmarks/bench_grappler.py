@@ -45,7 +45,12 @@ and pressure move: per case (the issue's 10 %), and over the population as the m
 paired ratios and the ratios of the means and 90th percentiles, with paired bootstrap intervals
 (the numbers quoted in ``tests/grappler/test_grappler_convergence.py``; N = 100 takes ~8 min).
 
-Usage: ``.venv/bin/python benchmarks/bench_grappler.py [--quick] [--sweep] [--convergence N]``;
+``--halvings N [--levels K]`` follows N of the same contacts from the geometric step through
+K - 1 halvings (default down to h/8) and prints, per halving, the paired median ratios of the
+peak force and pressure with bootstrap intervals (N = 40, K = 4: ~12 min).
+
+Usage: ``.venv/bin/python benchmarks/bench_grappler.py [--quick] [--sweep] [--convergence N]
+[--halvings N [--levels K]]``;
 writes ``results/bench/grappler.json``.
 """
 
@@ -140,15 +145,14 @@ def _paired_ratio(a, b, rng):
 PERTURBATIONS = (("halving", None), ("nudge", 1e-7), ("nudge10um", 1e-5))
 
 
-def convergence_rows(n: int) -> list[tuple[dict, ...]]:
-    """(geometric step, then one run per :data:`PERTURBATIONS`) for ``n`` paper contacts."""
+def _paper_contacts(n: int) -> list[tuple[dict, float]]:
+    """``n`` contacts of the paper population (seed 123): (capture inputs, lateral offset [m])."""
     import math
 
-    from ejecta.grappler.model import geometric_timestep
     from ejecta.grappler.population import sample_contacts
 
     pts = sample_contacts("paper", n, seed=123)
-    rows = []
+    out = []
     for i in range(n):
         kw = {
             "rock_size": float(min(pts["diameter_m"][i], 0.1)),
@@ -158,7 +162,16 @@ def convergence_rows(n: int) -> list[tuple[dict, ...]]:
             "design": "auto",
             "rock.spin_tilt": math.radians(float(pts["misalign_deg"][i])),
         }
-        off = float(pts["offset_m"][i])
+        out.append((kw, float(pts["offset_m"][i])))
+    return out
+
+
+def convergence_rows(n: int) -> list[tuple[dict, ...]]:
+    """(geometric step, then one run per :data:`PERTURBATIONS`) for ``n`` paper contacts."""
+    from ejecta.grappler.model import geometric_timestep
+
+    rows = []
+    for kw, off in _paper_contacts(n):
         sc = scenario_with(offset=off, **kw)
         h = geometric_timestep(sc)
         row = [run_capture(sc)]
@@ -169,6 +182,48 @@ def convergence_rows(n: int) -> list[tuple[dict, ...]]:
                 row.append(run_capture(scenario_with(offset=off + nudge, **kw)))
         rows.append(tuple(row))
     return rows
+
+
+def halving_study(n: int, levels: int) -> dict[str, object]:
+    """The geometric step and ``levels - 1`` successive halvings on ``n`` paper contacts: for
+    each halving, the paired median ratio of the peak force and of the peak pressure (finer /
+    coarser) with its bootstrap 95 % interval, the set means, and the captures at each step."""
+    import numpy as np
+
+    from ejecta.grappler.model import geometric_timestep
+
+    keys = ("peak_contact_force_n", "peak_contact_pressure_pa")
+    vals = {k: np.zeros((n, levels)) for k in keys}
+    captured = np.zeros(levels, dtype=int)
+    for i, (kw, off) in enumerate(_paper_contacts(n)):
+        sc = scenario_with(offset=off, **kw)
+        h = geometric_timestep(sc)
+        for j in range(levels):
+            r = run_capture(sc, **{"sim.timestep": h / 2**j})
+            captured[j] += bool(r["captured"])
+            for k in keys:
+                vals[k][i, j] = r[k]
+    rng = np.random.default_rng(0)
+    out: dict[str, object] = {"n": n, "levels": levels, "captured": captured.tolist()}
+    print(
+        f"halving study on {n} paper contacts, steps h .. h/{2 ** (levels - 1)}: "
+        f"captured {out['captured']}"
+    )
+    for k in keys:
+        v = vals[k]
+        out[f"{k}_means"] = v.mean(axis=0).tolist()
+        steps = []
+        for j in range(1, levels):
+            ok = (v[:, j - 1] > 0) & (v[:, j] > 0)
+            med, ci = _paired_ratio(v[ok, j - 1], v[ok, j], rng)
+            steps.append({"ratio": med, "ci95": ci})
+        out[f"{k}_paired_median_ratios"] = steps
+        print(
+            f"  {k}: means {', '.join(f'{x:.4g}' for x in out[f'{k}_means'])}; paired median "
+            "ratio per halving "
+            + ", ".join(f"{d['ratio']:.3f} [{d['ci95'][0]:.3f}, {d['ci95'][1]:.3f}]" for d in steps)
+        )
+    return out
 
 
 def _mean_last(x):
@@ -266,6 +321,8 @@ def main() -> int:
     ap.add_argument("--sweep", action="store_true", help="also time a small dask sweep")
     ap.add_argument("--rock-size", type=float, default=CHECK["rock_size"], help="[m]")
     ap.add_argument("--convergence", type=int, default=0, help="contacts of the step study")
+    ap.add_argument("--halvings", type=int, default=0, help="contacts of the h .. h/8 study")
+    ap.add_argument("--levels", type=int, default=4, help="steps of the halving study")
     args = ap.parse_args()
     case = {**CHECK, "rock_size": args.rock_size}
     sc = scenario_with(design="auto", **case)
@@ -333,6 +390,8 @@ def main() -> int:
         )
     if args.convergence > 0:
         out["convergence"] = convergence_study(args.convergence)
+    if args.halvings > 0:
+        out["halvings"] = halving_study(args.halvings, args.levels)
     path = Path("results/bench/grappler.json")
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(out, indent=2, default=float))
