@@ -7,7 +7,7 @@ geometric step with the rock's initial offset moved by 0.1 um and by 10 um):
 
 * outcomes: halving the step changes 0 of 100 (Wilson 95 % [0, 3.7] %; the issue's limit is
   2 %), either nudge 0 of 100; 100 of 100 captured in each run. A separate 40-contact draw
-  (h, h/2, h/4) changed 1 of 40 at each halving. Here: none of eight changes (asserted);
+  captured 40, 39, 39 and 40 at h, h/2, h/4 and h/8. Here: none of eight changes (asserted);
 * peak force (``peak_contact_force_n``, the largest 20 ms average of the total normal force on
   the rock), per case: NOT converged to 10 %. Halving leaves 7 % of the cases within 10 %
   (median |change| 82 %), and a 10 um nudge of the initial offset, 240x finer than the 2.4 mm
@@ -15,10 +15,9 @@ geometric step with the rock's initial offset moved by 0.1 um and by 10 um):
   trajectory's peak is chaotic, set by which link squeezes the rock against a locked one and
   when. Over the population it is NOT converged either: the paired median ratio is 0.76
   (bootstrap 95 % [0.66, 0.97]) for h/2 against h and 0.80 [0.63, 1.02] for h/4 against h/2
-  (40 contacts, ``--halvings 40``) and 0.90 [0.81, 1.31] for h/8 against h/4 (0.67 [0.59,
-  0.81] from h to h/8),
-  while the 10 um nudge gives 0.99 [0.92, 1.08]: the geometric step over-estimates the peaks
-  (~1.5x against h/8; conservative for the crush test), and single cases followed to h/16 keep
+  (40 contacts, ``--halvings 40``) and 0.90 [0.81, 1.31] for h/8 against h/4 (means 249, 187,
+  166, 140 mN), while the 10 um nudge gives 0.99 [0.92, 1.08]: the geometric step
+  over-estimates the peaks (1.8x on the mean against h/8; conservative for the crush test), and single cases followed to h/16 keep
   wandering (check rock: 94, 56, 14, 10, 51 mN);
 * peak contact pressure (the crush test, ~ F^(1/3)): 30 % of cases within 10 %, paired median
   ratio 0.92 [0.89, 0.96] for h/2 against h, 0.95 [0.88, 1.01] for h/4 against h/2 and 0.97

@@ -33,7 +33,7 @@ step moves it by a median 82 % over 100 paper contacts (7 % of the cases within 
 10 um nudge of the rock's initial offset by a median 45 %. Over the population each halving
 lowers the peaks (paired median ratio 0.76 [0.66, 0.97] for h/2 against h; on 40 contacts,
 ``--halvings 40``, 0.80 [0.63, 1.02] for h/4 against h/2 and 0.90 [0.81, 1.31] for h/8 against
-h/4): the geometric step over-estimates peak forces, ~1.5x against h/8 (conservative). The peak
+h/4; means 249 -> 140 mN): the geometric step over-estimates peak forces (conservative). The peak
 pressure, which the crush test uses (~ F^(1/3)), moves by a median 16 % per case and converges
 over the population: paired median ratios 0.92 [0.89, 0.96] (100 contacts), then 0.95 [0.88,
 1.01] and 0.97 [0.95, 1.03] (40 contacts) per halving.
