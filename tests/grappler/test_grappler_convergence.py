@@ -17,8 +17,8 @@ geometric step with the rock's initial offset moved by 0.1 um and by 10 um):
   (bootstrap 95 % [0.66, 0.97]) for h/2 against h and 0.80 [0.63, 1.02] for h/4 against h/2
   (40 contacts, ``--halvings 40``) and 0.90 [0.81, 1.31] for h/8 against h/4 (means 249, 187,
   166, 140 mN), while the 10 um nudge gives 0.99 [0.92, 1.08]: the geometric step
-  over-estimates the peaks (1.8x on the mean against h/8; conservative for the crush test), and single cases followed to h/16 keep
-  wandering (check rock: 94, 56, 14, 10, 51 mN);
+  over-estimates the peaks (1.8x on the mean against h/8; conservative for the crush test),
+  and single cases followed to h/16 keep wandering (check rock: 94, 56, 14, 10, 51 mN);
 * peak contact pressure (the crush test, ~ F^(1/3)): 30 % of cases within 10 %, paired median
   ratio 0.92 [0.89, 0.96] for h/2 against h, 0.95 [0.88, 1.01] for h/4 against h/2 and 0.97
   [0.95, 1.03] for h/8 against h/4: converging, within 10 % as a population statistic at every
