@@ -79,11 +79,16 @@ def campaign(n: int, workers: int, seed: int, batch: int) -> dict:
     out = Path(tempfile.mkdtemp(prefix=f"bench_mission_{workers}_"))
     stamps: list[float] = []
     cpu: list[dict] = []
+    n_batches = -(-n // batch)
+    k = min(workers, n_batches - 1)
 
     def on_batch(b, client):
         stamps.append(time.perf_counter())
-        # workers' CPU seconds: tells contention (other processes) from poor scaling
-        cpu.append(client.run(time.process_time))
+        # workers' CPU seconds at the start and the end of the steady phase only: tells
+        # contention (other processes) from poor scaling; a probe at every batch interrupted
+        # the workers and took scheduler time from them
+        if len(stamps) in (max(k, 1), n_batches):
+            cpu.append(client.run(time.process_time))
 
     t0 = time.perf_counter()
     run_campaign(scen, out, workers=workers, on_batch=on_batch)
@@ -91,12 +96,11 @@ def campaign(n: int, workers: int, seed: int, batch: int) -> dict:
     df = load_attempts(out)
     shutil.rmtree(out, ignore_errors=True)
     # steady state: from the completion of the workers' first batches to the last batch
-    k = min(workers, len(stamps) - 1)
     steady_attempts = (len(stamps) - k) * batch
     steady_s = stamps[-1] - stamps[k - 1] if k >= 1 else total
     k0 = k - 1 if k >= 1 else 0
-    shared = set(cpu[k0]) & set(cpu[-1])
-    busy = [(cpu[-1][w] - cpu[k0][w]) / max(stamps[-1] - stamps[k0], 1e-9) for w in shared]
+    shared = set(cpu[0]) & set(cpu[-1])
+    busy = [(cpu[-1][w] - cpu[0][w]) / max(stamps[-1] - stamps[k0], 1e-9) for w in shared]
     return {
         "worker_cpu_utilisation": busy,
         "workers": workers,
