@@ -16,8 +16,9 @@ Side by side in one process, on the design the mission sends for the issue's che
   own overhead;
 * anchor, MuJoCo inside our capture - the ``mj_step`` calls of one full capture timed where
   they run (:func:`mujoco_share`): MuJoCo's own rate on exactly the states ours visits. Measured
-  (check rock, 2 ms step, machine shared with one other job): 38.6-40.9 sim s per wall s, 67 %
-  of the capture's wall time, so a capture with no overhead at all would sit at the target.
+  (check rock, 2 ms step): 41.8-43.2 sim s per wall s on 2 free cores (38.6-40.9 beside one
+  other job), 67-69 % of the capture's wall time (ours 26.8-31.4): the target needs our own
+  overhead cut from ~31 % of a capture's wall time to under ~5 %.
 
 Where the time goes (issue 14, item 5; cProfile and MuJoCo's timers on the check case, before
 this round): ``mj_step`` was ~85 % of a capture's wall time (per step: narrow phase of the rock
