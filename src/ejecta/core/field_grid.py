@@ -339,8 +339,8 @@ def locality_order(p: np.ndarray, lo: np.ndarray, inv_h: float, n: int) -> np.nd
     top = n * n * n
     while (top >> shift) > 0:
         count[:] = 0
-        for k in range(m):
-            count[((key[order[k]] >> shift) & (radix - 1)) + 1] += 1
+        for k in range(m):  # the histogram does not depend on the order
+            count[((key[k] >> shift) & (radix - 1)) + 1] += 1
         for r in range(radix):
             count[r + 1] += count[r]
         for k in range(m):

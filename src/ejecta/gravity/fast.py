@@ -330,7 +330,7 @@ class FastGravity(BatchKernelGravity):
             np.ascontiguousarray(ss),
             rb,
             float(tol),
-            # int32 cell map: half the memory of int64 (the grid reaches 2.1 R_B).
+            # int32 cell map (built so; older caches hold int64): half the memory of int64
             np.ascontiguousarray(csr[0], dtype=np.int32),
             np.ascontiguousarray(csr[1], dtype=np.int64),
             np.ascontiguousarray(csr[2], dtype=np.int64),
@@ -374,8 +374,7 @@ class FastGravity(BatchKernelGravity):
         tmp = self.cache_path.with_suffix(f".tmp{os.getpid()}.npz")
         extra = {}
         if nsl is not None:
-            # Cell maps as int32 (the loaders cast): the grid's cell maps are its largest arrays.
-            extra = {"ns_ptr": nsl[0].astype(np.int32), "ns_start": nsl[1], "ns_facets": nsl[2]}
+            extra = {"ns_ptr": nsl[0], "ns_start": nsl[1], "ns_facets": nsl[2]}
         if fine is not None:
             extra.update(fine_coef=fine[0], fine_lo=fine[1])
         np.savez(
@@ -385,7 +384,7 @@ class FastGravity(BatchKernelGravity):
             lo=lo,
             C=cc,
             S=ss,
-            cell_ptr=csr[0].astype(np.int32),
+            cell_ptr=csr[0],
             cell_start=csr[1],
             cell_facets=csr[2],
             seconds=self.precompute_seconds,
@@ -431,7 +430,7 @@ class FastGravity(BatchKernelGravity):
                 1.0,
             )
         rec, inv_rk = self._ns_geom[3], self._ns_geom[4]
-        # int32 cell map: half the memory of the cached int64 one (fewer cache misses).
+        # int32 cell map (built so; older caches hold int64): fewer cache misses
         return (
             np.ascontiguousarray(nsl[0], dtype=np.int32),
             np.ascontiguousarray(nsl[1], dtype=np.int64),
@@ -467,7 +466,7 @@ class FastGravity(BatchKernelGravity):
         cnt = np.diff(start)
         has = cnt > 0
         cells = maybe[has]
-        ptr = np.full((n - 1) ** 3, -1, dtype=np.int64)
+        ptr = np.full((n - 1) ** 3, -1, dtype=np.int32)  # < 2^31 cells
         ptr[cells] = np.arange(len(cells))
         start = np.concatenate([[0], np.cumsum(cnt[has])]).astype(np.int64)
         return ptr.reshape(n - 1, n - 1, n - 1), start, facets
@@ -678,7 +677,7 @@ class FastGravity(BatchKernelGravity):
         keep = d[:, 0] < eb + half_diag
         cell_of, flat = cell_of[keep], cand[keep]  # grouped by cell, cells ascending
         cells, first, cnt = np.unique(cell_of, return_index=True, return_counts=True)
-        ptr = np.full((n - 1) ** 3, -1, dtype=np.int64)
+        ptr = np.full((n - 1) ** 3, -1, dtype=np.int32)  # < 2^31 cells
         ptr[cells] = np.arange(len(cells))
         start = np.concatenate([[0], np.cumsum(cnt)]).astype(np.int64)
         self.node_counts["exact_cells"] = len(cells)
