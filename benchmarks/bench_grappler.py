@@ -48,7 +48,7 @@ paired ratios and the ratios of the means and 90th percentiles, with paired boot
 
 ``--halvings N [--levels K]`` follows N of the same contacts from the geometric step through
 K - 1 halvings (default down to h/8) and prints, per halving, the paired median ratios of the
-peak force and pressure with bootstrap intervals (N = 40, K = 4: ~12 min).
+peak force and pressure with bootstrap intervals (N = 40, K = 4: ~4-6 min).
 
 Usage: ``.venv/bin/python benchmarks/bench_grappler.py [--quick] [--sweep] [--convergence N]
 [--halvings N [--levels K]]``;
@@ -141,7 +141,7 @@ def _paired_ratio(a, b, rng):
 
 #: Perturbations of the convergence study, beside the geometric step (column 0): the half step,
 #: and the rock's initial lateral offset moved by 0.1 um and by 10 um (the terminal phase
-#: delivers the offset to ~2.4 mm rms, ``bench_terminal``: 10 um is 240x finer than what the
+#: delivers the offset to ~2.4 mm, ``bench_terminal``: 10 um is 240x finer than what the
 #: mission can know of a contact).
 PERTURBATIONS = (("halving", None), ("nudge", 1e-7), ("nudge10um", 1e-5))
 
