@@ -47,6 +47,7 @@ def test_task_list_covers_every_model_and_extra_shapes(tmp_path):
     assert ("field", str(tmp_path / "a.obj")) in tasks
     assert {m for k, m in tasks if k == "propagation"} == set(WARM_GRAVITY_MODELS)
     assert ("mission", None) in tasks
+    assert ("grappler", None) in tasks  # the controller's compiled stretches
 
 
 def test_bad_input_is_named(tmp_path):

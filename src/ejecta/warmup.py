@@ -70,7 +70,15 @@ def _warm_terminal(_: str | None) -> None:
     warm()
 
 
+def _warm_grappler(_: str | None) -> None:
+    from ejecta.grappler.capture import run_capture
+
+    # one capture of the check rock: the controller's kernels and its compiled stretches
+    run_capture(rock_size=0.012, offset=0.003, spin=3.5, rel_speed=0.005, seed=0)
+
+
 _TASKS: dict[str, Callable[[str | None], None]] = {
+    "grappler": _warm_grappler,
     "terminal": _warm_terminal,
     "field": _warm_field,
     "propagation": _warm_propagation,
@@ -92,6 +100,7 @@ def warm_tasks(shapes: Sequence[str | Path] = ()) -> list[tuple[str, str | None]
     tasks += [("propagation", m) for m in WARM_GRAVITY_MODELS]
     tasks += [("navigation", m) for m in WARM_NAV_MODELS]
     tasks.append(("terminal", None))
+    tasks.append(("grappler", None))
     tasks.append(("mission", None))
     return tasks
 

@@ -40,6 +40,7 @@ import numpy as np
 from ejecta.grappler.config import GrappleScenario
 from ejecta.grappler.contact import effective_modulus, hertz_peak_pressure, windowed_peak
 from ejecta.grappler.controller import CaptureController, State
+from ejecta.grappler.mjcall import step_seconds
 from ejecta.grappler.model import build_held_model, build_model, held_data, initial_data
 
 #: Pull directions of the cage test, in the bus frame (unit vectors).
@@ -153,19 +154,27 @@ def cage_test(ctl: CaptureController) -> tuple[bool, np.ndarray]:
     saved = held_data(hm, ctl.gm, ctl.d)
     free_drift = 0.5 * c.pull_accel * c.pull_time**2
     limit = min(c.cage_tolerance * 0.5 * ctl.cfg.rock.diameter, 0.5 * free_drift)
-    disp = pull_displacements(hm.model, saved, hm.rock_body, hm.bus_body, c)
+    spent: list[float] = []
+    disp = pull_displacements(hm.model, saved, hm.rock_body, hm.bus_body, c, spent)
+    ctl.add_mujoco_seconds(sum(spent))
     return bool(np.all(disp < limit)), disp
 
 
 def pull_displacements(
-    m: mujoco.MjModel, saved: mujoco.MjData, rock_body: int, bus_body: int, controller: Any
+    m: mujoco.MjModel,
+    saved: mujoco.MjData,
+    rock_body: int,
+    bus_body: int,
+    controller: Any,
+    mujoco_seconds: list[float] | None = None,
 ) -> np.ndarray:
     """Rock displacement relative to the bus [m] after each pull of :data:`PULL_DIRECTIONS`.
 
     Each pull starts from ``saved`` and applies ``controller.pull_accel`` times the rock's mass
     on the rock (and its reaction on the bus), along the bus-frame direction, for
     ``controller.pull_time``. Works on any scene with a rock and a bus body (the held scene of
-    :func:`cage_test`, or the full scene with its joints locked).
+    :func:`cage_test`, or the full scene with its joints locked). MuJoCo's own step time of
+    each pull [s] is appended to ``mujoco_seconds`` when given.
     """
     mass = float(m.body_mass[rock_body])
     n_steps = max(1, round(controller.pull_time / m.opt.timestep))
@@ -179,7 +188,10 @@ def pull_displacements(
         work.xfrc_applied[:] = 0.0
         work.xfrc_applied[rock_body, :3] = f_n
         work.xfrc_applied[bus_body, :3] = -f_n
+        t0 = step_seconds(work)  # the copy carries the saved state's timer
         mujoco.mj_step(m, work, n_steps)
+        if mujoco_seconds is not None:
+            mujoco_seconds.append(step_seconds(work) - t0)
         r_bus = work.xmat[bus_body].reshape(3, 3)
         r1 = r_bus.T @ (work.xipos[rock_body] - work.xpos[bus_body])
         disp[i] = float(np.linalg.norm(r1 - r0))
@@ -217,7 +229,8 @@ def run_capture(
         ``time_to_capture_s`` (None if not captured), ``drive_work_j``, ``drive_energy_j``
         (work / gear efficiency), ``sweep_beyond_m``, ``final_rate_rad_s``, ``final_speed_m_s``,
         ``cage_displacement_m`` (per pull direction), ``sim_time_s``, ``wall_time_s``,
-        ``realtime_factor``, ``touch_without_contact`` (count, must be 0), the inputs, and the
+        ``realtime_factor``, ``mujoco_time_s`` (wall time of MuJoCo's own ``mj_step`` in the
+        capture, by its timer), ``touch_without_contact`` (count, must be 0), the inputs, and the
         rock mass.
 
     Raises
@@ -245,7 +258,7 @@ def run_capture(
         reason = "crushed"
     captured = bool(test["caged"] and test["damped"] and not forces["crushed"])
     wall = time.perf_counter() - wall0
-    sim_time = float(d.time) + test.pop("sim_extra")
+    sim_time = ctl.time + test.pop("sim_extra")
     out: dict[str, Any] = {
         "captured": captured,
         "crushed": forces.pop("crushed"),
@@ -257,7 +270,9 @@ def run_capture(
         "timestep_s": float(gm.model.opt.timestep),
         "holding_force_n": test["holding"],
         "time_to_capture_s": test["t_capture"],
-        "deploy_time_s": float((ctl.t_hold if ctl.t_hold == ctl.t_hold else d.time) - ctl.t_deploy),
+        "deploy_time_s": float(
+            (ctl.t_hold if ctl.t_hold == ctl.t_hold else ctl.time) - ctl.t_deploy
+        ),
         **_drive_figures(ctl, lg),
         "final_rate_rad_s": test["final_rate"],
         "final_speed_m_s": test["final_speed"],
@@ -267,6 +282,7 @@ def run_capture(
         "sim_time_s": sim_time,
         "wall_time_s": wall,
         "realtime_factor": sim_time / wall if wall > 0 else math.inf,
+        "mujoco_time_s": ctl.mujoco_seconds(),
     }
     if return_log:
         out["log"] = lg
@@ -279,11 +295,11 @@ def _simulate(ctl: CaptureController) -> str:
     c = ctl.cfg.controller
     t_limit = c.t_max + c.close_time + c.hold_time_max + 1.0
     while ctl.state not in (State.CHECK, State.FAILED):
-        ctl.step()
+        ctl.advance(t_limit)
         if ctl.escaped():
             ctl._enter(State.FAILED)
             return "escaped"
-        if ctl.d.time > t_limit:
+        if ctl.time > t_limit:
             ctl._enter(State.FAILED)
             return "timeout"
     return "" if ctl.state == State.CHECK else "deployment timeout"

@@ -40,7 +40,7 @@ from enum import IntEnum
 import mujoco
 import numpy as np
 
-from ejecta.grappler import kernels
+from ejecta.grappler import kernels, mjcall
 from ejecta.grappler.drive import DRIVE, FOLLOW, HOLD, DriveParams, drive_state
 from ejecta.grappler.model import GrapplerModel, drive_gains, stowed_height
 
@@ -75,6 +75,7 @@ class Log:
     def __init__(self, n_joints: int, capacity: int = 1024) -> None:
         self.n = 0
         self.rows = kernels.log_rows(max(16, int(capacity)), n_joints)
+        self.rows_t = tuple(self.rows)  # the same arrays as a plain tuple, for the kernels
         self.qpos: list[np.ndarray] = []
         self.qpos_t: list[float] = []
 
@@ -82,6 +83,7 @@ class Log:
         """Index of the next row, growing the arrays when full."""
         if self.n == self.rows.t.shape[0]:
             self.rows = kernels.LogRows(*(np.concatenate([x, np.zeros_like(x)]) for x in self.rows))
+            self.rows_t = tuple(self.rows)
         return self.n
 
     def arrays(self) -> dict[str, np.ndarray]:
@@ -112,9 +114,9 @@ def _deploy_linkwise(ctl: CaptureController, ripple: bool) -> bool:
             float(c.arms.q_max),
             bool(ripple),
         )
-        cache = (ripple, lk, p)
+        cache = (ripple, tuple(lk), tuple(ctl.deploy), tuple(p))
         ctl._deploy_bundles = cache
-    return bool(kernels.deploy_linkwise(cache[1], ctl.deploy, cache[2]))
+    return bool(kernels.deploy_linkwise_t(*cache[1:]))
 
 
 def _deploy_linkwise_py(ctl: CaptureController, ripple: bool) -> bool:
@@ -226,7 +228,9 @@ class CaptureController:
         self.log = Log(self.q.size, capacity=min(int(periods) + 2, 1024))
         self._tick = 0
         self._escaped = False
-        self._deploy_bundles: tuple | None = None  # (ripple, Links, DeployParams) when deploying
+        # (ripple, Links, Deploy, DeployParams) as plain tuples, once deploying
+        self._deploy_bundles: tuple | None = None
+        self._mj_seconds_other = 0.0  # MuJoCo's step time on the capture's other scenes [s]
         self._write_commands()
 
     def _bind_kernels(self) -> None:
@@ -290,6 +294,26 @@ class CaptureController:
             float(self.reach),
         )
         self._geom_seen = np.zeros(m.ngeom, dtype=np.bool_)
+        # The bundles as plain tuples of the same arrays (see the kernels' *_t entry points).
+        self._pre_args = tuple(
+            tuple(b)
+            for b in (self.drv, self._drive_pars, self._joints, self._commands, self._servo)
+        )
+        self._post_args = tuple(
+            tuple(b) for b in (self.drv, self._readings, self._joints, self._scene, self._views)
+        )
+        self._sensing_t = tuple(self._sensing)
+        self._scratch = mjcall.scratch()
+        # The deployment bundles' types for a hold stretch, which does not read them.
+        na, nl = self.shape
+        empty = np.zeros(0)
+        self._no_deploy = (
+            tuple(
+                kernels.Links(empty, empty, np.zeros(0, np.int64), empty, empty, np.zeros(0, bool))
+            ),
+            tuple(kernels.Deploy(np.zeros(0, np.int64), empty, empty, np.zeros(0, bool))),
+            tuple(kernels.DeployParams(na, nl, 0.0, 0.0, 0.0, False)),
+        )
 
     # Per-joint arrays of the drive state and readings, by name (views, never copies).
     setpoint = property(lambda self: self.drv.setpoint)
@@ -304,6 +328,20 @@ class CaptureController:
     touch = property(lambda self: self._readings.touch)
     work_pos = property(lambda self: float(self._work[0]), doc="positive drive work [J]")
     work_abs = property(lambda self: float(self._work[1]), doc="absolute drive work [J]")
+
+    def mujoco_seconds(self) -> float:
+        """Wall time [s] MuJoCo's ``mj_step`` took in this capture so far (its own timer, on
+        every scene the capture used): the physics; the rest of the wall time is ours."""
+        return mjcall.step_seconds(self.d) + self._mj_seconds_other
+
+    def add_mujoco_seconds(self, seconds: float) -> None:
+        """Count MuJoCo step time [s] spent on a scene of this capture's own (the cage test's)."""
+        self._mj_seconds_other += float(seconds)
+
+    @property
+    def time(self) -> float:
+        """Simulated time [s]."""
+        return float(self.d.time)
 
     # ---------------------------------------------------------------- measurements
     def _write_commands(self) -> None:
@@ -371,7 +409,7 @@ class CaptureController:
     # ---------------------------------------------------------------- state machine
     def _enter(self, state: State) -> None:
         self.state = state
-        self.t_state = self.d.time
+        self.t_state = self.time
 
     def _approach(self) -> None:
         r_rel, _, _ = self.relative_state()
@@ -408,17 +446,13 @@ class CaptureController:
 
     def _sequence_step(self) -> None:
         c = self.cfg.controller
-        d = self.d
+        now = self.time
         if self.state == State.APPROACH:
             self._approach()
         if self.state == State.DEPLOY:
-            done = STRATEGIES[c.strategy](self)
-            if done:
-                self._start_close()
-            elif d.time - self.t_deploy > c.t_max:
-                self._enter(State.FAILED)
+            self._after_deploy(STRATEGIES[c.strategy](self), now)
         elif self.state == State.CLOSE:
-            if d.time - self.t_state >= c.close_time or (self.mode == HOLD).all():
+            if now - self.t_state >= c.close_time or (self.mode == HOLD).all():
                 # Lock every running drive where its joint IS (not at its servo set-point, which
                 # leads the joint by the tracking error: locking there would press the link
                 # into the rock with the unbounded lock force).
@@ -426,10 +460,18 @@ class CaptureController:
                 self.setpoint[running] = self.q[running]
                 self.mode[:] = HOLD
                 self.stall_limit[:] = self.cfg.drive.stall_torque
-                self.t_hold = d.time
+                self.t_hold = now
                 self._enter(State.HOLD)
-        elif self.state == State.HOLD and self._hold_done(d.time - self.t_state):
+        elif self.state == State.HOLD and self._hold_done(now - self.t_state):
             self._enter(State.CHECK)
+
+    def _after_deploy(self, done: bool, now: float) -> None:
+        """The transition after a deployment step taken at time ``now``: close when every arm
+        is done, fail past the deployment time limit."""
+        if done:
+            self._start_close()
+        elif now - self.t_deploy > self.cfg.controller.t_max:
+            self._enter(State.FAILED)
 
     def _hold_done(self, held_for: float) -> bool:
         """The hold ends after ``hold_time`` once the rock is quiet relative to the bus (rate
@@ -455,10 +497,14 @@ class CaptureController:
         (its numpy references: :meth:`relative_state`, :meth:`rock_contact_forces`,
         :func:`ejecta.grappler.drive.measured_torques`).
         """
-        d = self.d
         if self.sequence:
             self._sequence_step()
-        kernels.pre_step(self.drv, self._drive_pars, self._joints, self._commands, self._servo)
+        self._period()
+
+    def _period(self) -> None:
+        """The physics and measurements of one period, after the state machine's decision."""
+        d = self.d
+        kernels.pre_step_t(*self._pre_args)
         mujoco.mj_step(self.m, d, self.n_sub)
         lg = self.log
         row = lg.next_row()
@@ -466,20 +512,10 @@ class CaptureController:
         rows.t[row] = d.time
         rows.state[row] = int(self.state)
         con = d.contact
-        cons = kernels.Constraints(d.efc_type, d.efc_id, d.efc_force, con.geom, con.efc_address)
+        cons = (d.efc_type, d.efc_id, d.efc_force, con.geom, con.efc_address)
         self._escaped = bool(
-            kernels.post_step(
-                self.drv,
-                self._readings,
-                self._joints,
-                self._scene,
-                self._views,
-                cons,
-                self._sensing,
-                rows,
-                row,
-                self._work,
-                self._geom_seen,
+            kernels.post_step_t(
+                *self._post_args, cons, self._sensing_t, lg.rows_t, row, self._work, self._geom_seen
             )
         )
         lg.n = row + 1
@@ -487,6 +523,64 @@ class CaptureController:
             lg.qpos.append(d.qpos.copy())
             lg.qpos_t.append(d.time)
         self._tick += 1
+
+    def advance(self, t_limit: float = math.inf) -> None:
+        """One control period or, where a compiled stretch applies, several: up to the next
+        event (a transition, a snapshot, the rock's escape, ``t_limit`` [s] passed).
+
+        The result is that of :meth:`step` repeated, bit for bit
+        (:mod:`ejecta.grappler.mjcall`). The stretch covers the deployment of the link-by-link
+        strategies and the hold; elsewhere (approach, close, the naive strategy) and where
+        MuJoCo's layout cannot be checked this is :meth:`step`.
+        """
+        lay = mjcall.process_layout() if self.sequence else None
+        deploying = self.state == State.DEPLOY and self._deploy_bundles is not None
+        if lay is None or not (deploying or self.state == State.HOLD):
+            self.step()
+            return
+        lg, c = self.log, self.cfg.controller
+        clock = (
+            self.t_deploy,
+            c.t_max,
+            self.t_state,
+            c.hold_time,
+            c.hold_time_max,
+            c.damp_margin * c.rate_tolerance,
+            c.damp_margin * c.speed_tolerance,
+            t_limit,
+        )
+        dep = self._deploy_bundles[1:] if deploying else self._no_deploy
+        n, outcome, flag, escaped = kernels.period_stretch_t(
+            lay,
+            self.m._address,
+            self.d._address,
+            self.n_sub,
+            int(self.state),
+            self._pre_args,
+            self._post_args,
+            self._sensing_t,
+            lg.rows_t,
+            lg.n,
+            self._work,
+            self._geom_seen,
+            dep,
+            clock,
+            self._tick,
+            self.record_every,
+            self._scratch,
+        )
+        lg.n += n
+        self._tick += n
+        if n:
+            self._escaped = bool(escaped)
+        if outcome == kernels.AFTER_PERIOD and flag:
+            lg.qpos.append(self.d.qpos.copy())
+            lg.qpos_t.append(self.d.time)
+        elif outcome == kernels.DEPLOY_EVENT:  # the period's deployment step ran: finish it
+            self._after_deploy(bool(flag), self.time)
+            self._period()
+        elif outcome == kernels.YIELD:
+            self.step()
 
     def escaped(self) -> bool:
         """True when the rock is beyond the arms' reach (or behind the bus face)."""

@@ -14,7 +14,13 @@ physics of the period itself. These numba kernels do the same arithmetic on the 
   while deploying, how far the arm tips reach beyond the rock's far side, written to one row
   of a preallocated log; it also answers whether the rock has escaped;
 * :func:`write_commands` - the writes of :func:`pre_step` alone (at the start);
-* :func:`deploy_linkwise` - one period of the link-by-link (ripple / sequential) deployment.
+* :func:`deploy_linkwise` - one period of the link-by-link (ripple / sequential) deployment;
+* :func:`period_stretch_t` - whole stretches of deployment or hold periods in one call (the
+  decision, :func:`pre_step`, MuJoCo's C ``mj_step`` called through its address,
+  :func:`post_step`), up to the next event (:mod:`ejecta.grappler.mjcall`).
+
+The ``*_t`` entry points take the bundles as plain tuples: numba types a named-tuple argument
+in Python, field by field, so passing them costs more than the kernel's arithmetic.
 
 Arguments are named-tuple bundles (numba passes them like plain tuples; the house pattern of
 :mod:`ejecta.core.integrator_args`): :class:`Joints` and :class:`Scene` ids, :class:`Views` and
@@ -35,6 +41,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
+from ejecta.grappler import mjcall
 from ejecta.grappler.drive import (
     DRIVE,
     FOLLOW,
@@ -473,3 +480,165 @@ def deploy_linkwise(lk: Links, ds: Deploy, p: DeployParams) -> bool:  # pragma: 
         if ds.active[a] < nl:
             return False
     return True
+
+
+# Plain-tuple entry points. Numba types a named-tuple argument in Python, field by field, and
+# a plain tuple in its C fast path: post_step's eleven bundles cost 26 us a call as named tuples
+# and 10 us as plain ones, against ~2 us of arithmetic (issue 14, item 5). The controller binds
+# its bundles once as plain tuples (the same arrays) and calls these, which rebuild the named
+# tuples inside compiled code, where that costs nothing.
+@numba.njit(cache=True)
+def pre_step_t(
+    drv: tuple, dp: tuple, js: tuple, v: tuple, servo: tuple
+) -> None:  # pragma: no cover - compiled
+    """:func:`pre_step` on plain tuples."""
+    pre_step(DriveState(*drv), DriveParams(*dp), Joints(*js), Commands(*v), Servo(*servo))
+
+
+@numba.njit(cache=True)
+def post_step_t(
+    drv: tuple,
+    rd: tuple,
+    js: tuple,
+    sc: tuple,
+    v: tuple,
+    c: tuple,
+    p: tuple,
+    log: tuple,
+    row: int,
+    work: np.ndarray,
+    geom_seen: np.ndarray,
+) -> bool:  # pragma: no cover - compiled
+    """:func:`post_step` on plain tuples."""
+    return post_step(
+        DriveState(*drv),
+        Readings(*rd),
+        Joints(*js),
+        Scene(*sc),
+        Views(*v),
+        Constraints(*c),
+        Sensing(*p),
+        LogRows(*log),
+        row,
+        work,
+        geom_seen,
+    )
+
+
+@numba.njit(cache=True)
+def deploy_linkwise_t(lk: tuple, ds: tuple, p: tuple) -> bool:  # pragma: no cover - compiled
+    """:func:`deploy_linkwise` on plain tuples."""
+    return deploy_linkwise(Links(*lk), Deploy(*ds), DeployParams(*p))
+
+
+# Compiled stretches of control periods (issue 14, item 5): the periods of the deployment and
+# of the hold run in one call up to the next event, MuJoCo's C mj_step called through its
+# address and the step's contacts read through the mjData layout (ejecta.grappler.mjcall).
+# Each period is the Python loop's period, operation for operation
+# (tests/grappler/test_grappler_compiled_loop.py holds the two bit-identical).
+
+#: Stretch outcomes: stopped after a complete period (a snapshot is due, the rock escaped or
+#: the time limit passed); the next period's deployment step ran and its transition is the
+#: caller's; stopped before the next period, which the caller runs (the hold ends, the log is
+#: full).
+AFTER_PERIOD, DEPLOY_EVENT, YIELD = 0, 1, 2
+
+
+@numba.njit(cache=True)
+def _read_constraints(
+    lay: mjcall.Layout, d: int, scr: mjcall.Scratch
+) -> tuple[mjcall.Scratch, Constraints]:  # pragma: no cover - compiled
+    """The step's constraints and contacts, copied into ``scr`` (grown when short): the
+    (possibly new) scratch and the :class:`Constraints` view of it."""
+    ncon, nefc = mjcall.step_counts(lay, d)
+    if ncon > scr.con_geom.shape[0] or nefc > scr.efc_force.shape[0]:
+        nc = 2 * max(ncon, scr.con_geom.shape[0])
+        ne = 2 * max(nefc, scr.efc_force.shape[0])
+        scr = mjcall.Scratch(
+            np.zeros(ne, np.int32),
+            np.zeros(ne, np.int32),
+            np.zeros(ne),
+            np.zeros((nc, 2), np.int32),
+            np.zeros(nc, np.int32),
+        )
+    mjcall.read_step(lay, d, scr.efc_type, scr.efc_id, scr.efc_force, scr.con_geom, scr.con_efc)
+    c = Constraints(
+        scr.efc_type[:nefc],
+        scr.efc_id[:nefc],
+        scr.efc_force[:nefc],
+        scr.con_geom[:ncon],
+        scr.con_efc[:ncon],
+    )
+    return scr, c
+
+
+@numba.njit(cache=True)
+def period_stretch_t(
+    lay_t: tuple,
+    m: int,
+    d: int,
+    n_sub: int,
+    state: int,
+    pre: tuple,
+    post: tuple,
+    p_t: tuple,
+    log_t: tuple,
+    n0: int,
+    work: np.ndarray,
+    geom_seen: np.ndarray,
+    dep: tuple,
+    clock: tuple,
+    tick0: int,
+    record_every: int,
+    scr_t: tuple,
+) -> tuple[int, int, bool, bool]:  # pragma: no cover - compiled
+    """Control periods of the deployment (``state`` 1) or the hold (3) from log row ``n0`` on,
+    bundles as plain tuples (as the controller binds them).
+
+    Each period is the controller's decision - the deployment step (``dep``: links, arms,
+    parameters), or the hold's end test - then :func:`pre_step`, ``n_sub`` MuJoCo steps and
+    :func:`post_step`. ``clock`` is (deployment start, deployment time limit, hold start,
+    hold_time, hold_time_max, damped rate, damped speed, run time limit) [s, rad/s, m/s];
+    ``tick0`` the controller's period count.
+
+    Returns (periods completed, outcome, flag, escaped): after :data:`AFTER_PERIOD` the flag
+    says a snapshot is due, after :data:`DEPLOY_EVENT` that the deployment is complete.
+    """
+    lay = mjcall.Layout(*lay_t)
+    drv, dp, js = DriveState(*pre[0]), DriveParams(*pre[1]), Joints(*pre[2])
+    cmd, servo = Commands(*pre[3]), Servo(*pre[4])
+    rd, sc, v = Readings(*post[1]), Scene(*post[3]), Views(*post[4])
+    p, log = Sensing(*p_t), LogRows(*log_t)
+    lk, ds, dpar = Links(*dep[0]), Deploy(*dep[1]), DeployParams(*dep[2])
+    scr = mjcall.Scratch(*scr_t)
+    t_deploy, t_max, t_state, hold_time, hold_time_max, rate_ok, speed_ok, t_limit = clock
+    n = n0
+    tick = tick0
+    while True:
+        if n >= log.t.shape[0]:
+            return n - n0, YIELD, False, False
+        now = mjcall.data_time(lay, d)
+        if state == 1:  # DEPLOY (controller.State): the deployment step
+            done = deploy_linkwise(lk, ds, dpar)
+            if done or now - t_deploy > t_max:
+                return n - n0, DEPLOY_EVENT, done, False
+        else:  # HOLD: CaptureController._hold_done, the same arithmetic
+            held_for = now - t_state
+            if held_for >= hold_time_max - 1e-12:
+                return n - n0, YIELD, False, False
+            if not (held_for < hold_time - 1e-12 or n == 0):
+                if log.rate_rel[n - 1] < rate_ok and log.speed_rel[n - 1] < speed_ok:
+                    return n - n0, YIELD, False, False
+        pre_step(drv, dp, js, cmd, servo)
+        for _ in range(n_sub):
+            mjcall.call_step(lay.mj_step, m, d)
+        t = mjcall.data_time(lay, d)
+        log.t[n] = t
+        log.state[n] = state
+        scr, c = _read_constraints(lay, d, scr)
+        escaped = post_step(drv, rd, js, sc, v, c, p, log, n, work, geom_seen)
+        n += 1
+        snap = tick % record_every == 0
+        tick += 1
+        if escaped or t > t_limit or snap:
+            return n - n0, AFTER_PERIOD, snap, escaped

@@ -30,6 +30,13 @@ servo and that time constant (:func:`geometric_timestep`), and the joint locks a
 constraints of two steps (:func:`lock_timeconst`). While every drive is locked the arms are one
 rigid body with the bus: :func:`build_held_model` compiles that scene (the cage test's).
 
+Caveat (issue 14, measured by ``benchmarks/bench_grappler.py --lock-stiffness``): MuJoCo's soft
+contact takes its regulariser, hence its stiffness for a given penetration, from inverse weights
+computed at compile time (``body_invweight0``), which see a link's own light inertia through its
+hinges and not the worm lock holding it. A contact on a locked link is therefore softer than the
+rigid-pad calibration of :func:`contact_timeconst` assumes: 0.81 N on this scene against 20.4 N
+with the arms fused with the bus, at the same configuration of a 3.4 cm paper contact.
+
 Angles are radians: ``<compiler angle="radian"/>`` is written explicitly because MJCF defaults
 to degrees (REFERENCES.md section 6).
 """
