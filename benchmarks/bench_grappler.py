@@ -19,10 +19,10 @@ Side by side in one process, on the design the mission sends for the issue's che
   (:func:`mujoco_share`, ``run_capture``'s ``mujoco_time_s``, which counts the steps the
   compiled stretches take): MuJoCo's rate on exactly the states ours visits.
 
-Measured (check rock, 2 ms step, 2 cores, three runs): ours 36.2-36.7 sim s per wall s, 0.60-0.61
-of bare ``mj_step`` (58.9-60.7); MuJoCo inside the capture 43.7-44.3, 79-80 % of its wall time;
-the Python period loop 24.1-24.4. Before the compiled stretches: ours 26.8-31.4 with MuJoCo
-67-69 % of the wall time.
+Measured (check rock, 2 ms step, 2 cores, three runs): ours 37.4-38.0 sim s per wall s, 0.60
+of bare ``mj_step`` (62.7-63.8); MuJoCo inside the capture 45.5-45.8, 82-83 % of its wall time;
+the Python period loop 24.3. Before the compiled stretches: ours 26.8-31.4 with MuJoCo 67-69 % of
+the wall time.
 
 Where the time goes now (MuJoCo's timers, check case): a deployment step ~59 us (constraint
 solver ~30 %, narrow phase ~17 %), a step of the cage test's held scene ~27 us (narrow phase
@@ -49,12 +49,16 @@ run, is below :data:`TARGET_RATIO_TO_BARE`: the issue's target of
 :data:`ISSUE_BARE_SIM_S_PER_WALL_S` (the absolute figure is printed too, met or missed).
 Optional sweep throughput (serial vs 2 dask workers) with ``--sweep``.
 
-``--lock-stiffness`` prints a modelling finding (:func:`lock_stiffness_probe`): at one
-configuration the rock's contact force on the locked-joint scene is 0.81 N, 1.59 N with every
-joint's armature raised to 1 kg m^2, and 20.4 N with the arms fused rigidly with the bus - MuJoCo
-takes a contact's softness from compile-time inverse weights that see a link's own inertia, not
-its worm lock. This is why the hold does not run on the cheaper rigid scene: switching scenes
-made force spikes (peak forces up to 3.8x on 8 of 40 paper contacts, no outcome changed).
+``--lock-stiffness`` prints the contact-weighting finding (:func:`lock_stiffness_probe`): at
+one configuration, run with MuJoCo's compiled weights, the rock's contact force is 0.81 N; 3.17 N
+with the locked links weighted as the bus (the shipped rule, ``sim.rigid_lock_contacts``); 20.4 N
+with the arms fused with the bus. MuJoCo takes a contact's softness from compile-time inverse
+weights that see a link's own inertia, not its worm lock; the rest of the gap is the locks'
+compliance (the deepest contact separates at 18 mm/s). It is also why the hold does not run on
+the cheaper fused scene: switching scenes made force spikes (peak forces up to 3.8x on 8 of 40
+paper contacts). ``--lock-study N`` runs N paper contacts with the compiled weights and as
+shipped; N = 100 (26 s): captured 100 and 100, no crushes, peak force x1.56 [1.41, 1.73],
+pressure x1.14 [1.10, 1.20], the largest pressure 2.8e5 -> 4.1e5 Pa against the 4.4e5 Pa strength.
 
 ``--convergence N`` also runs the timestep study of issue 14 item 1 on N contacts drawn from the
 paper population (seed 123; each at its geometric step, at half of it, and at the geometric step
@@ -62,11 +66,11 @@ with the rock's initial offset moved by 0.1 um and by 10 um, :data:`PERTURBATION
 how many outcomes change (with the Wilson interval; target <= 2 %) and how much the peak force
 and pressure move: per case (the issue's 10 %), and over the population as the median of the
 paired ratios and the ratios of the means and 90th percentiles, with paired bootstrap intervals
-(the numbers quoted in ``tests/grappler/test_grappler_convergence.py``; N = 100 takes ~8 min).
+(the numbers quoted in ``tests/grappler/test_grappler_convergence.py``; N = 100 takes ~70 s).
 
 ``--halvings N [--levels K]`` follows N of the same contacts from the geometric step through
 K - 1 halvings (default down to h/8) and prints, per halving, the paired median ratios of the
-peak force and pressure with bootstrap intervals (N = 40, K = 4: ~4-6 min).
+peak force and pressure with bootstrap intervals (N = 40, K = 4: ~30 s).
 
 Usage: ``.venv/bin/python benchmarks/bench_grappler.py [--quick] [--sweep] [--convergence N]
 [--halvings N [--levels K]]``;
@@ -162,25 +166,37 @@ LOCK_PROBE = {
 
 
 def lock_stiffness_probe() -> dict[str, float]:
-    """The rock's contact forces at one configuration on three scenes (a modelling finding).
+    """The rock's contact forces at one configuration under three contact weightings.
 
     MuJoCo's soft contact is mass-normalised: its regulariser ``efc_R`` comes from the bodies'
     inverse weights computed at compile time (``body_invweight0``), which see a link's own
-    light inertia through its hinges, not the worm lock that holds it. At the start of the
-    probe case's hold this prints the total normal force on the rock (same configuration and
-    velocities) on the locked-joint scene, on it with every joint's armature raised to
-    1 kg m^2 at run time (which does not change ``efc_R``), and on the held scene, where the
+    light inertia through its hinges, not the worm lock that holds it. The probe case runs with
+    those compiled weights (``sim.rigid_lock_contacts = False``) to the start of its hold; at
+    that configuration (same velocities) this prints the total normal force on the rock with
+    the compiled weights, with the shipped rule (links held rigid by locked joints weighted as
+    the bus, :func:`ejecta.grappler.kernels.write_commands`) and on the held scene, where the
     arms are fused rigidly with the bus as the contact calibration
     (:func:`ejecta.grappler.model.contact_timeconst`) assumes.
     """
+    import numpy as np
+
+    from ejecta.grappler.drive import HOLD
     from ejecta.grappler.model import build_held_model, held_data
 
     def rock_force(d, rock):
+        """Total normal force on the rock [N], the largest regulariser R, and the normal
+        velocity of the deepest contact [m/s] (positive: separating)."""
         sel = [i for i in range(d.ncon) if rock in (d.contact[i].geom1, d.contact[i].geom2)]
-        adr = [d.contact[i].efc_address for i in sel if d.contact[i].efc_address >= 0]
-        return float(sum(abs(d.efc_force[a]) for a in adr)), float(max(d.efc_R[a] for a in adr))
+        sel = [i for i in sel if d.contact[i].efc_address >= 0]
+        adr = [d.contact[i].efc_address for i in sel]
+        deep = min(sel, key=lambda i: d.contact[i].dist)
+        return (
+            float(sum(abs(d.efc_force[a]) for a in adr)),
+            float(max(d.efc_R[a] for a in adr)),
+            float(d.efc_vel[d.contact[deep].efc_address]),
+        )
 
-    gm = build_model(scenario_with(**LOCK_PROBE))
+    gm = build_model(scenario_with(**LOCK_PROBE, **{"sim.rigid_lock_contacts": False}))
     d = initial_data(gm)
     ctl = CaptureController(gm, d)
     while ctl.state != State.HOLD:
@@ -189,26 +205,82 @@ def lock_stiffness_probe() -> dict[str, float]:
     probe = mujoco.MjData(m)
     mujoco.mj_copyData(probe, m, d)
     mujoco.mj_forward(m, probe)
-    locked, r_locked = rock_force(probe, gm.rock_geom)
-    dofs = gm.joint_dof.ravel()
-    m.dof_armature[dofs] = 1.0
+    compiled, r_compiled, v_compiled = rock_force(probe, gm.rock_geom)
+    rigid_links = np.cumprod((ctl.mode == HOLD).reshape(gm.shape), axis=1).astype(bool)
+    m.body_invweight0[gm.link_bodies[rigid_links]] = m.body_invweight0[gm.bus_body]
     mujoco.mj_forward(m, probe)
-    heavy, _ = rock_force(probe, gm.rock_geom)
+    shipped, r_shipped, _ = rock_force(probe, gm.rock_geom)
     hm = build_held_model(gm, ctl.q)
     hd = held_data(hm, gm, d)
-    rigid, r_rigid = rock_force(hd, mujoco.mj_name2id(hm.model, mujoco.mjtObj.mjOBJ_GEOM, "g_rock"))
+    rock_h = mujoco.mj_name2id(hm.model, mujoco.mjtObj.mjOBJ_GEOM, "g_rock")
+    rigid, r_rigid, v_rigid = rock_force(hd, rock_h)
     out = {
         "contacts": float(d.ncon),
-        "locked_scene_n": locked,
-        "locked_armature_1_n": heavy,
+        "locked_links": float(rigid_links.sum()),
+        "compiled_weights_n": compiled,
+        "rigid_lock_weights_n": shipped,
         "rigid_held_scene_n": rigid,
-        "largest_R_locked": r_locked,
+        "largest_R_compiled": r_compiled,
+        "largest_R_rigid_lock": r_shipped,
         "largest_R_rigid": r_rigid,
+        "deepest_contact_velocity_compiled_m_s": v_compiled,
+        "deepest_contact_velocity_rigid_m_s": v_rigid,
     }
     print(
-        f"lock stiffness ({out['contacts']:.0f} contacts, start of the hold): rock contact "
-        f"force {locked:.2f} N on the locked-joint scene, {heavy:.2f} N with 1 kg m^2 armature, "
-        f"{rigid:.2f} N with the arms rigid (largest efc_R {r_locked:.2f} vs {r_rigid:.2f})"
+        f"lock stiffness ({out['contacts']:.0f} contacts, {out['locked_links']:.0f} links held "
+        f"rigid, start of the hold), rock contact force: {compiled:.2f} N with the compiled "
+        f"weights (largest efc_R {r_compiled:.2f}), {shipped:.2f} N with the locked links "
+        f"weighted as the bus (efc_R {r_shipped:.2f}, the shipped rule), {rigid:.2f} N with the "
+        f"arms fused with the bus (efc_R {r_rigid:.2f}); the rest is the locks' compliance: the "
+        f"deepest contact separates at {v_compiled * 1e3:.1f} mm/s on the locked scene, "
+        f"{v_rigid * 1e3:.1f} mm/s on the fused one"
+    )
+    return out
+
+
+def lock_study(n: int) -> dict[str, object]:
+    """``n`` paper contacts with the compiled contact weights (``sim.rigid_lock_contacts =
+    False``) and as shipped (locked links weighted as the bus): captures, crushes, changed
+    outcomes, and the paired median ratios of peak force and pressure (shipped / compiled)."""
+    from collections import Counter
+
+    import numpy as np
+
+    from ejecta.stats import wilson_interval
+
+    contacts = _paper_contacts(n)
+    off = {"sim.rigid_lock_contacts": False}
+    base = [run_capture(scenario_with(offset=o, **kw, **off)) for kw, o in contacts]
+    stiff = [run_capture(scenario_with(offset=o, **kw)) for kw, o in contacts]
+    rng = np.random.default_rng(5)
+    fa = np.array([r["peak_contact_force_n"] for r in base])
+    fb = np.array([r["peak_contact_force_n"] for r in stiff])
+    pa = np.array([r["peak_contact_pressure_pa"] for r in base])
+    pb = np.array([r["peak_contact_pressure_pa"] for r in stiff])
+    caught = [sum(r["captured"] for r in rows) for rows in (base, stiff)]
+    lo, hi = wilson_interval(np.array(caught), np.array([n, n]))
+    out = {
+        "n": n,
+        "captured": caught,
+        "captured_wilson95": [[float(lo[i]), float(hi[i])] for i in range(2)],
+        "crushed": [sum(r["crushed"] for r in rows) for rows in (base, stiff)],
+        "changed": sum(a["captured"] != b["captured"] for a, b in zip(base, stiff, strict=True)),
+        "force_ratio": _paired_ratio(fa, fb, rng),
+        "pressure_ratio": _paired_ratio(pa, pb, rng),
+        "pressure_p90_ratio": float(np.percentile(pb / pa, 90)),
+        "max_pressure_pa": [float(pa.max()), float(pb.max())],
+        "strength_pa": float(base[0]["rock_strength_pa"]),
+        "reasons_shipped": dict(Counter(r["reason"] for r in stiff if not r["captured"])),
+    }
+    print(
+        f"lock study, {n} paper contacts (compiled weights vs locked links weighted as the bus, "
+        f"shipped): captured {caught[0]} vs {caught[1]}, crushed {out['crushed'][0]} vs "
+        f"{out['crushed'][1]}, {out['changed']} outcomes changed; peak force "
+        f"x{out['force_ratio'][0]:.2f} {[round(x, 2) for x in out['force_ratio'][1]]}, peak "
+        f"pressure x{out['pressure_ratio'][0]:.2f} "
+        f"{[round(x, 2) for x in out['pressure_ratio'][1]]} (90th pct of the ratios "
+        f"x{out['pressure_p90_ratio']:.2f}); largest pressure {pa.max():.3g} vs {pb.max():.3g} "
+        f"Pa against the {out['strength_pa']:.3g} Pa strength; failures {out['reasons_shipped']}"
     )
     return out
 
@@ -408,6 +480,7 @@ def main() -> int:
     ap.add_argument("--halvings", type=int, default=0, help="contacts of the h .. h/8 study")
     ap.add_argument("--levels", type=int, default=4, help="steps of the halving study")
     ap.add_argument("--lock-stiffness", action="store_true", help="print the lock probe")
+    ap.add_argument("--lock-study", type=int, default=0, help="contacts of the lock study")
     args = ap.parse_args()
     case = {**CHECK, "rock_size": args.rock_size}
     sc = scenario_with(design="auto", **case)
@@ -479,6 +552,8 @@ def main() -> int:
         )
     if args.lock_stiffness:
         out["lock_stiffness"] = lock_stiffness_probe()
+    if args.lock_study > 0:
+        out["lock_study"] = lock_study(args.lock_study)
     if args.convergence > 0:
         out["convergence"] = convergence_study(args.convergence)
     if args.halvings > 0:

@@ -266,6 +266,8 @@ class CaptureController:
             m.actuator_forcerange,
             m.actuator_gainprm,
             m.actuator_biasprm,
+            m.body_invweight0,
+            gm.invweight0 if gm.invweight0.size else m.body_invweight0.copy(),
         )
         setpoint = d.qpos[self._joints.qadr].copy()
         self.drv = drive_state(
@@ -283,7 +285,14 @@ class CaptureController:
             float(dr.speed), float(dr.accel), float(dr.holding_torque), float(self.dt)
         )
         self.kp, self.kv = drive_gains(cfg)
-        self._servo = kernels.Servo(float(self.kp), float(self.kv), float(dr.holding_torque))
+        self._servo = kernels.Servo(
+            float(self.kp),
+            float(self.kv),
+            float(dr.holding_torque),
+            bool(cfg.sim.rigid_lock_contacts),
+            int(gm.bus_body),
+            int(gm.shape[1]),
+        )
         self.reach = cfg.arms.base_radius + cfg.arms.n_links * cfg.arms.link_length
         self.reach += gm.rock.max_radius
         self._sensing = kernels.Sensing(

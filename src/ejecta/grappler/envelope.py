@@ -595,6 +595,8 @@ def family_meta(grid: dict[str, tuple[float, ...]], rocks: int, root_seed: int) 
         "cell_design": "each diameter node measured with default_design_for(diameter)",
         "interval": "Wilson score 95 %",
         "success": "caged (9 pulls) and damped and not crushed (Hertz peak pressure <= strength)",
+        "contact_model": "links held rigid by locked joints weighted as the bus in MuJoCo's "
+        "contact regulariser (sim.rigid_lock_contacts)",
         "rock": "irregular hull, seeded shape/attitude, offset and tilt azimuths seeded; "
         "tilt = misalign_deg",
         "command": "ejecta grapple envelope --design default --out "

@@ -102,7 +102,9 @@ class Views(NamedTuple):
 
 class Commands(NamedTuple):
     """``MjData`` / ``MjModel`` buffers written before the step (views): eq_active, eq_data
-    (lock angles), ctrl (servo set-points), forcerange, gainprm, biasprm (servo limits, gains).
+    (lock angles), ctrl (servo set-points), forcerange, gainprm, biasprm (servo limits, gains),
+    invweight (the bodies' inverse weights MuJoCo's contact regulariser reads) and invweight0
+    (their compiled values, a copy).
     """
 
     eq_active: np.ndarray
@@ -111,6 +113,8 @@ class Commands(NamedTuple):
     forcerange: np.ndarray
     gainprm: np.ndarray
     biasprm: np.ndarray
+    invweight: np.ndarray
+    invweight0: np.ndarray
 
 
 class Constraints(NamedTuple):
@@ -124,12 +128,16 @@ class Constraints(NamedTuple):
 
 
 class Servo(NamedTuple):
-    """Servo gains kp [N m/rad], kv [N m s/rad] and the self-locking limit [N m] (SLIP's
-    force limit)."""
+    """Servo gains kp [N m/rad], kv [N m s/rad], the self-locking limit [N m] (SLIP's
+    force limit); whether links held rigid by locked joints are weighted as the bus (body
+    ``bus``) in the contact regulariser, and the links per arm."""
 
     kp: float
     kv: float
     holding_torque: float
+    rigid_lock_contacts: bool
+    bus: int
+    n_links: int
 
 
 class Sensing(NamedTuple):
@@ -232,7 +240,8 @@ class DeployParams(NamedTuple):
 def write_commands(
     drv: DriveState, js: Joints, v: Commands, servo: Servo
 ) -> None:  # pragma: no cover
-    """Joint locks (held joints), lock angles, servo set-points, force limits and gains."""
+    """Joint locks (held joints), lock angles, servo set-points, force limits and gains, and
+    the contact weights of links held rigid (``servo.rigid_lock_contacts``)."""
     for j in range(drv.setpoint.shape[0]):
         e = js.lock[j]
         a = js.act[j]
@@ -247,6 +256,18 @@ def write_commands(
         v.gainprm[a, 0] = on * servo.kp
         v.biasprm[a, 1] = on * -servo.kp
         v.biasprm[a, 2] = on * -servo.kv
+    if servo.rigid_lock_contacts:
+        # A link whose joints from the ring outwards are all locked is rigid with the bus: in
+        # MuJoCo's contact regulariser (compile-time inverse weights) it weighs as the bus.
+        nl = servo.n_links
+        for first in range(0, drv.setpoint.shape[0], nl):
+            rigid = True
+            for j in range(first, first + nl):
+                rigid = rigid and drv.mode[j] == HOLD
+                b = js.body[j]
+                src = servo.bus if rigid else b
+                v.invweight[b, 0] = v.invweight0[src, 0]
+                v.invweight[b, 1] = v.invweight0[src, 1]
 
 
 @numba.njit(cache=True)

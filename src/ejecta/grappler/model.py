@@ -30,12 +30,17 @@ servo and that time constant (:func:`geometric_timestep`), and the joint locks a
 constraints of two steps (:func:`lock_timeconst`). While every drive is locked the arms are one
 rigid body with the bus: :func:`build_held_model` compiles that scene (the cage test's).
 
-Caveat (issue 14, measured by ``benchmarks/bench_grappler.py --lock-stiffness``): MuJoCo's soft
-contact takes its regulariser, hence its stiffness for a given penetration, from inverse weights
-computed at compile time (``body_invweight0``), which see a link's own light inertia through its
-hinges and not the worm lock holding it. A contact on a locked link is therefore softer than the
-rigid-pad calibration of :func:`contact_timeconst` assumes: 0.81 N on this scene against 20.4 N
-with the arms fused with the bus, at the same configuration of a 3.4 cm paper contact.
+Locked links (issue 14; ``benchmarks/bench_grappler.py --lock-stiffness`` and ``--lock-study``):
+MuJoCo's soft contact is mass-normalised and takes its regulariser from inverse weights computed
+at compile time (``body_invweight0``), which see a link's own light inertia through its hinges and
+not the worm lock holding it. So each control period a link whose joints from the ring outwards
+are all locked is given the bus's inverse weights (``sim.rigid_lock_contacts``, the default;
+:func:`ejecta.grappler.kernels.write_commands`), and its contacts regularise as on a rigid arm,
+as the rigid-pad calibration of :func:`contact_timeconst` assumes
+(``tests/grappler/test_grappler_lock_contacts.py``). What remains softer than a rigid arm is the
+locks' own compliance (a time constant of two steps on a light link): at the probe configuration
+the rock's contact force is 0.81 N with the compiled weights, 3.17 N with the rule, 20.4 N with the
+arms fused with the bus.
 
 Angles are radians: ``<compiler angle="radian"/>`` is written explicitly because MJCF defaults
 to degrees (REFERENCES.md section 6).
@@ -224,6 +229,8 @@ class GrapplerModel:
     bus_qpos: int
     bus_dof: int
     geom_to_link: dict[int, tuple[int, int]] = field(default_factory=dict)
+    # the compiled bodies' inverse weights (the controller rewrites the model's for locked links)
+    invweight0: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -580,6 +587,7 @@ def build_model(scenario: GrappleScenario) -> GrapplerModel:
         bus_qpos=int(m.jnt_qposadr[bus_j]),
         bus_dof=int(m.jnt_dofadr[bus_j]),
         geom_to_link=g2l,
+        invweight0=m.body_invweight0.copy(),
     )
 
 
