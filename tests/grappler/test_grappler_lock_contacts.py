@@ -19,15 +19,15 @@ from ejecta.grappler import CaptureController, State, build_model, initial_data,
 from ejecta.grappler.drive import HOLD
 from ejecta.grappler.model import build_held_model, held_data
 
-#: A 3.4 cm contact of the paper population (bench_grappler.LOCK_PROBE).
+#: A 3 cm rock on member m, spin axis tilted: several locked links press on it.
 CASE = {
-    "rock_size": 0.034121853375462974,
-    "spin": 0.0534464615629565,
-    "rel_speed": 0.006687501357035507,
-    "seed": 1006,
+    "rock_size": 0.03,
+    "offset": 0.004,
+    "spin": 1.0,
+    "rel_speed": 0.005,
+    "seed": 5,
     "design": "auto",
-    "offset": 0.0024745088567766625,
-    "rock.spin_tilt": 0.00583014419276415,
+    "rock.spin_tilt": 0.3,
 }
 
 
