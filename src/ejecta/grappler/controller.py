@@ -303,6 +303,14 @@ class CaptureController:
             float(self.reach),
         )
         self._geom_seen = np.zeros(m.ngeom, dtype=np.bool_)
+        c = cfg.controller
+        # kernels.hold_done's limits: hold_time, hold_time_max, damped rate and speed
+        self._hold_test = (
+            float(c.hold_time),
+            float(c.hold_time_max),
+            c.damp_margin * c.rate_tolerance,
+            c.damp_margin * c.speed_tolerance,
+        )
         # The bundles as plain tuples of the same arrays (see the kernels' *_t entry points).
         self._pre_args = tuple(
             tuple(b)
@@ -486,16 +494,9 @@ class CaptureController:
         """The hold ends after ``hold_time`` once the rock is quiet relative to the bus (rate
         and speed below ``damp_margin`` times the success test's tolerances: a margin, so the
         test at the end does not sit on a knife edge), and at ``hold_time_max`` in any case."""
-        c = self.cfg.controller
-        if held_for >= c.hold_time_max - 1e-12:
-            return True
-        if held_for < c.hold_time - 1e-12 or self.log.n == 0:
-            return False
-        i = self.log.n - 1
         rows = self.log.rows
         return bool(
-            rows.rate_rel[i] < c.damp_margin * c.rate_tolerance
-            and rows.speed_rel[i] < c.damp_margin * c.speed_tolerance
+            kernels.hold_done(held_for, self.log.n, rows.rate_rel, rows.speed_rel, *self._hold_test)
         )
 
     def step(self) -> None:
@@ -548,16 +549,7 @@ class CaptureController:
             self.step()
             return
         lg, c = self.log, self.cfg.controller
-        clock = (
-            self.t_deploy,
-            c.t_max,
-            self.t_state,
-            c.hold_time,
-            c.hold_time_max,
-            c.damp_margin * c.rate_tolerance,
-            c.damp_margin * c.speed_tolerance,
-            t_limit,
-        )
+        clock = (self.t_deploy, c.t_max, self.t_state, *self._hold_test, t_limit)
         dep = self._deploy_bundles[1:] if deploying else self._no_deploy
         n, outcome, flag, escaped = kernels.period_stretch_t(
             lay,

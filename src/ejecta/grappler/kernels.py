@@ -503,11 +503,32 @@ def deploy_linkwise(lk: Links, ds: Deploy, p: DeployParams) -> bool:  # pragma: 
     return True
 
 
+@numba.njit(cache=True)
+def hold_done(
+    held_for: float,
+    n: int,
+    rate_rel: np.ndarray,
+    speed_rel: np.ndarray,
+    hold_time: float,
+    hold_time_max: float,
+    rate_ok: float,
+    speed_ok: float,
+) -> bool:  # pragma: no cover - compiled
+    """The hold's end test after ``held_for`` [s] with ``n`` log rows: at ``hold_time_max``, or
+    after ``hold_time`` once the last row's relative rate and speed are below ``rate_ok``
+    [rad/s] and ``speed_ok`` [m/s] (:meth:`CaptureController._hold_done`)."""
+    if held_for >= hold_time_max - 1e-12:
+        return True
+    if held_for < hold_time - 1e-12 or n == 0:
+        return False
+    return rate_rel[n - 1] < rate_ok and speed_rel[n - 1] < speed_ok
+
+
 # Plain-tuple entry points. Numba types a named-tuple argument in Python, field by field, and
-# a plain tuple in its C fast path: post_step's eleven bundles cost 26 us a call as named tuples
-# and 10 us as plain ones, against ~2 us of arithmetic (issue 14, item 5). The controller binds
-# its bundles once as plain tuples (the same arrays) and calls these, which rebuild the named
-# tuples inside compiled code, where that costs nothing.
+# a plain tuple in its C fast path: post_step's eleven bundles cost ~25 us a call as named
+# tuples and 7 us as plain ones, against ~2 us of arithmetic (issue 14, item 5). The controller
+# binds its bundles once as plain tuples (the same arrays) and calls these, which rebuild the
+# named tuples inside compiled code, where that costs nothing.
 @numba.njit(cache=True)
 def pre_step_t(
     drv: tuple, dp: tuple, js: tuple, v: tuple, servo: tuple
@@ -643,13 +664,17 @@ def period_stretch_t(
             done = deploy_linkwise(lk, ds, dpar)
             if done or now - t_deploy > t_max:
                 return n - n0, DEPLOY_EVENT, done, False
-        else:  # HOLD: CaptureController._hold_done, the same arithmetic
-            held_for = now - t_state
-            if held_for >= hold_time_max - 1e-12:
-                return n - n0, YIELD, False, False
-            if not (held_for < hold_time - 1e-12 or n == 0):
-                if log.rate_rel[n - 1] < rate_ok and log.speed_rel[n - 1] < speed_ok:
-                    return n - n0, YIELD, False, False
+        elif hold_done(
+            now - t_state,
+            n,
+            log.rate_rel,
+            log.speed_rel,
+            hold_time,
+            hold_time_max,
+            rate_ok,
+            speed_ok,
+        ):  # HOLD: the hold ends in this period; the caller takes the transition
+            return n - n0, YIELD, False, False
         pre_step(drv, dp, js, cmd, servo)
         for _ in range(n_sub):
             mjcall.call_step(lay.mj_step, m, d)
