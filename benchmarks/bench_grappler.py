@@ -19,10 +19,10 @@ Side by side in one process, on the design the mission sends for the issue's che
   (:func:`mujoco_share`, ``run_capture``'s ``mujoco_time_s``, which counts the steps the
   compiled stretches take): MuJoCo's rate on exactly the states ours visits.
 
-Measured (check rock, 2 ms step, 2 cores, three runs): ours 37.4-38.0 sim s per wall s, 0.60
-of bare ``mj_step`` (62.7-63.8); MuJoCo inside the capture 45.5-45.8, 82-83 % of its wall time;
-the Python period loop 24.3. Before the compiled stretches: ours 26.8-31.4 with MuJoCo 67-69 % of
-the wall time.
+Measured (check rock, 2 ms step, 2 cores, three runs): ours 37.7-38.8 sim s per wall s,
+0.59-0.61 of bare ``mj_step`` (63.6-63.8); MuJoCo inside the capture 47.3-47.6, 80-81 % of its
+wall time; the Python period loop 25.1-25.5. Before the compiled stretches: ours 26.8-31.4 with
+MuJoCo 67-69 % of the wall time.
 
 Where the time goes now (MuJoCo's timers, check case): a deployment step ~59 us (constraint
 solver ~30 %, narrow phase ~17 %), a step of the cage test's held scene ~27 us (narrow phase
@@ -49,16 +49,18 @@ run, is below :data:`TARGET_RATIO_TO_BARE`: the issue's target of
 :data:`ISSUE_BARE_SIM_S_PER_WALL_S` (the absolute figure is printed too, met or missed).
 Optional sweep throughput (serial vs 2 dask workers) with ``--sweep``.
 
-``--lock-stiffness`` prints the contact-weighting finding (:func:`lock_stiffness_probe`): at
-one configuration, run with MuJoCo's compiled weights, the rock's contact force is 0.81 N; 3.17 N
-with the locked links weighted as the bus (the shipped rule, ``sim.rigid_lock_contacts``); 20.4 N
-with the arms fused with the bus. MuJoCo takes a contact's softness from compile-time inverse
-weights that see a link's own inertia, not its worm lock; the rest of the gap is the locks'
-compliance (the deepest contact separates at 18 mm/s). It is also why the hold does not run on
-the cheaper fused scene: switching scenes made force spikes (peak forces up to 3.8x on 8 of 40
-paper contacts). ``--lock-study N`` runs N paper contacts with the compiled weights and as
-shipped; N = 100 (26 s): captured 100 and 100, no crushes, peak force x1.56 [1.41, 1.73],
-pressure x1.14 [1.10, 1.20], the largest pressure 2.8e5 -> 4.1e5 Pa against the 4.4e5 Pa strength.
+``--lock-stiffness`` prints a contact-modelling finding (:func:`lock_stiffness_probe`): at one
+configuration the rock's contact force is 0.81 N on the shipped model, 3.17 N with the study
+option ``sim.rigid_lock_contacts`` (locked links weighted as the bus) and 20.4 N with the arms
+fused with the bus. MuJoCo takes a contact's softness from compile-time inverse weights that see
+a link's own inertia, not its worm lock; the rest of the gap is the locks' compliance (the deepest
+contact separates at 18 mm/s). It is also why the hold does not run on the cheaper fused scene:
+switching scenes made force spikes (peak forces up to 3.8x on 8 of 40 paper contacts).
+``--lock-study N`` runs N paper contacts as shipped and with the option; N = 100 (26 s): captured
+100 and 100, no crushes, peak force x1.56 [1.41, 1.73], pressure x1.14 [1.10, 1.20], the largest
+pressure 2.8e5 -> 4.1e5 Pa against the 4.4e5 Pa strength, and a drive torque above its holding
+limit in 97 captures against 11 (the option's switch of weights when a link locks makes
+lock-torque spikes, which is why it stays off).
 
 ``--convergence N`` also runs the timestep study of issue 14 item 1 on N contacts drawn from the
 paper population (seed 123; each at its geometric step, at half of it, and at the geometric step
@@ -171,10 +173,11 @@ def lock_stiffness_probe() -> dict[str, float]:
     MuJoCo's soft contact is mass-normalised: its regulariser ``efc_R`` comes from the bodies'
     inverse weights computed at compile time (``body_invweight0``), which see a link's own
     light inertia through its hinges, not the worm lock that holds it. The probe case runs with
-    those compiled weights (``sim.rigid_lock_contacts = False``) to the start of its hold; at
-    that configuration (same velocities) this prints the total normal force on the rock with
-    the compiled weights, with the shipped rule (links held rigid by locked joints weighted as
-    the bus, :func:`ejecta.grappler.kernels.write_commands`) and on the held scene, where the
+    those compiled weights (the shipped model) to the start of its hold; at that configuration
+    (same velocities) this prints the total normal force on the rock with the compiled weights,
+    with the study option ``sim.rigid_lock_contacts`` (links held rigid by locked joints
+    weighted as the bus, :func:`ejecta.grappler.kernels.write_commands`) and on the held scene,
+    where the
     arms are fused rigidly with the bus as the contact calibration
     (:func:`ejecta.grappler.model.contact_timeconst`) assumes.
     """
@@ -196,7 +199,7 @@ def lock_stiffness_probe() -> dict[str, float]:
             float(d.efc_vel[d.contact[deep].efc_address]),
         )
 
-    gm = build_model(scenario_with(**LOCK_PROBE, **{"sim.rigid_lock_contacts": False}))
+    gm = build_model(scenario_with(**LOCK_PROBE))
     d = initial_data(gm)
     ctl = CaptureController(gm, d)
     while ctl.state != State.HOLD:
@@ -230,7 +233,7 @@ def lock_stiffness_probe() -> dict[str, float]:
         f"lock stiffness ({out['contacts']:.0f} contacts, {out['locked_links']:.0f} links held "
         f"rigid, start of the hold), rock contact force: {compiled:.2f} N with the compiled "
         f"weights (largest efc_R {r_compiled:.2f}), {shipped:.2f} N with the locked links "
-        f"weighted as the bus (efc_R {r_shipped:.2f}, the shipped rule), {rigid:.2f} N with the "
+        f"weighted as the bus (efc_R {r_shipped:.2f}, the study option), {rigid:.2f} N with the "
         f"arms fused with the bus (efc_R {r_rigid:.2f}); the rest is the locks' compliance: the "
         f"deepest contact separates at {v_compiled * 1e3:.1f} mm/s on the locked scene, "
         f"{v_rigid * 1e3:.1f} mm/s on the fused one"
@@ -239,9 +242,10 @@ def lock_stiffness_probe() -> dict[str, float]:
 
 
 def lock_study(n: int) -> dict[str, object]:
-    """``n`` paper contacts with the compiled contact weights (``sim.rigid_lock_contacts =
-    False``) and as shipped (locked links weighted as the bus): captures, crushes, changed
-    outcomes, and the paired median ratios of peak force and pressure (shipped / compiled)."""
+    """``n`` paper contacts as shipped (MuJoCo's compiled contact weights) and with the study
+    option ``sim.rigid_lock_contacts`` (locked links weighted as the bus): captures, crushes,
+    changed outcomes, the paired median ratios of peak force and pressure (option / shipped),
+    and the captures in which a drive's torque exceeds its holding (self-locking) limit."""
     from collections import Counter
 
     import numpy as np
@@ -249,9 +253,15 @@ def lock_study(n: int) -> dict[str, object]:
     from ejecta.stats import wilson_interval
 
     contacts = _paper_contacts(n)
-    off = {"sim.rigid_lock_contacts": False}
-    base = [run_capture(scenario_with(offset=o, **kw, **off)) for kw, o in contacts]
-    stiff = [run_capture(scenario_with(offset=o, **kw)) for kw, o in contacts]
+    on = {"sim.rigid_lock_contacts": True}
+    scenarios = [scenario_with(offset=o, **kw) for kw, o in contacts]
+    base = [run_capture(sc) for sc in scenarios]
+    stiff = [run_capture(scenario_with(offset=o, **kw, **on)) for kw, o in contacts]
+    limits = np.array([sc.drive.holding_torque for sc in scenarios])
+    over = [
+        int(np.sum(np.array([r["peak_drive_torque_nm"] for r in rows]) > limits))
+        for rows in (base, stiff)
+    ]
     rng = np.random.default_rng(5)
     fa = np.array([r["peak_contact_force_n"] for r in base])
     fb = np.array([r["peak_contact_force_n"] for r in stiff])
@@ -270,17 +280,19 @@ def lock_study(n: int) -> dict[str, object]:
         "pressure_p90_ratio": float(np.percentile(pb / pa, 90)),
         "max_pressure_pa": [float(pa.max()), float(pb.max())],
         "strength_pa": float(base[0]["rock_strength_pa"]),
-        "reasons_shipped": dict(Counter(r["reason"] for r in stiff if not r["captured"])),
+        "torque_over_holding": over,
+        "reasons_option": dict(Counter(r["reason"] for r in stiff if not r["captured"])),
     }
     print(
-        f"lock study, {n} paper contacts (compiled weights vs locked links weighted as the bus, "
-        f"shipped): captured {caught[0]} vs {caught[1]}, crushed {out['crushed'][0]} vs "
+        f"lock study, {n} paper contacts (shipped compiled weights vs locked links weighted as "
+        f"the bus): captured {caught[0]} vs {caught[1]}, crushed {out['crushed'][0]} vs "
         f"{out['crushed'][1]}, {out['changed']} outcomes changed; peak force "
         f"x{out['force_ratio'][0]:.2f} {[round(x, 2) for x in out['force_ratio'][1]]}, peak "
         f"pressure x{out['pressure_ratio'][0]:.2f} "
         f"{[round(x, 2) for x in out['pressure_ratio'][1]]} (90th pct of the ratios "
         f"x{out['pressure_p90_ratio']:.2f}); largest pressure {pa.max():.3g} vs {pb.max():.3g} "
-        f"Pa against the {out['strength_pa']:.3g} Pa strength; failures {out['reasons_shipped']}"
+        f"Pa against the {out['strength_pa']:.3g} Pa strength; a drive torque above its holding "
+        f"limit in {over[0]} vs {over[1]} captures; failures {out['reasons_option']}"
     )
     return out
 

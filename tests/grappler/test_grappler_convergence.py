@@ -6,30 +6,27 @@ paper population, members s and m; each at its geometric step, at half of it, an
 geometric step with the rock's initial offset moved by 0.1 um and by 10 um):
 
 * outcomes: halving the step changes 0 of 100 (Wilson 95 % [0, 3.7] %; the issue's limit is
-  2 %), the 0.1 um nudge 1 and the 10 um nudge 0 of 100; captured 100, 100, 99 and 100. A separate
-  40-contact draw captured 39, 39, 39 and 40 at h, h/2, h/4 and h/8. Here: none of eight changes
-  (asserted);
+  2 %), either nudge 0 of 100; 100 of 100 captured in each run. A separate 40-contact draw
+  captured 40, 39, 39 and 40 at h, h/2, h/4 and h/8. Here: none of eight changes (asserted);
 * peak force (``peak_contact_force_n``, the largest 20 ms average of the total normal force on
-  the rock), per case: NOT converged to 10 %. Halving leaves 12 % of the cases within 10 %
-  (median |change| 73 %), and a 10 um nudge of the initial offset, 240x finer than the 2.4 mm
-  the terminal phase delivers, leaves 22 % within 10 % (median |change| 45 %): a single
+  the rock), per case: NOT converged to 10 %. Halving leaves 7 % of the cases within 10 %
+  (median |change| 82 %), and a 10 um nudge of the initial offset, 240x finer than the 2.4 mm
+  the terminal phase delivers, leaves 20 % within 10 % (median |change| 45 %): a single
   trajectory's peak is chaotic, set by which link squeezes the rock against a locked one and
-  when. Over the population it is NOT converged either: the paired median ratio is 0.84
-  (bootstrap 95 % [0.67, 0.94]) for h/2 against h; on 40 contacts (``--halvings 40``) 0.86
-  [0.71, 1.07], 0.93 [0.62, 1.04] and 0.90 [0.81, 1.49] for the successive halvings down to h/8
-  (means 567, 440, 475, 388 mN), while the 10 um nudge gives 0.97 [0.90, 1.05]: the geometric
-  step over-estimates the peaks (1.5x on the mean against h/8; conservative for the crush test);
-* peak contact pressure (the crush test, ~ F^(1/3)): 35 % of cases within 10 %, paired median
-  ratio 0.95 [0.90, 1.00] for h/2 against h; on the 40 contacts 0.94 [0.90, 0.97], 0.97
-  [0.91, 1.01] and 0.98 [0.95, 1.08] for the successive halvings: converging, within 10 % as a
-  population statistic at every halving, not per case. Asserted on the eight cases here: the
-  paired median ratio within 10 %;
-* the 0.1 um nudge at the geometric step leaves 73 % of peak forces within 10 % but moves some
-  single peaks by -95 .. +2505 %: single peaks are sensitive to the initial state as well as to
+  when. Over the population it is NOT converged either: the paired median ratio is 0.76
+  (bootstrap 95 % [0.66, 0.97]) for h/2 against h and 0.80 [0.63, 1.02] for h/4 against h/2
+  (40 contacts, ``--halvings 40``) and 0.90 [0.81, 1.31] for h/8 against h/4 (means 249, 187,
+  166, 140 mN), while the 10 um nudge gives 0.99 [0.92, 1.08]: the geometric step
+  over-estimates the peaks (1.8x on the mean against h/8; conservative for the crush test),
+  and single cases followed to h/16 keep wandering (check rock: 94, 56, 14, 10, 51 mN);
+* peak contact pressure (the crush test, ~ F^(1/3)): 30 % of cases within 10 %, paired median
+  ratio 0.92 [0.89, 0.96] for h/2 against h, 0.95 [0.88, 1.01] for h/4 against h/2 and 0.97
+  [0.95, 1.03] for h/8 against h/4: converging, within 10 % as a population statistic at every
+  halving, not per case. Asserted on the
+  eight cases here: the paired median ratio within 10 % (measured 0.95);
+* the 0.1 um nudge at the geometric step leaves 74 % of peak forces within 10 % but moves some
+  single peaks by -61 .. +421 %: single peaks are sensitive to the initial state as well as to
   the step (asserted: some of the eight move by > 10 %).
-
-(Measured with the contacts on locked links weighted as the bus, ``sim.rigid_lock_contacts``;
-with MuJoCo's compiled weights the corresponding figures were 7 % / 82 %, 0.76 and 0.92.)
 """
 
 import numpy as np

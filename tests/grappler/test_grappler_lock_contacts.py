@@ -1,14 +1,16 @@
-"""Contacts on locked links are as stiff as on a rigid arm (``sim.rigid_lock_contacts``).
+"""The study option ``sim.rigid_lock_contacts``: rock contacts on locked links as stiff as on
+a rigid arm.
 
 MuJoCo's soft contact is mass-normalised: its regulariser ``efc_R`` comes from the bodies'
 inverse weights computed at compile time (``body_invweight0``), which for a link see its own
 light inertia through its hinges. A worm-locked link is rigid with the bus (it is not
 back-drivable), and the contact time constant was calibrated for a rock meeting a rigidly held
-pad (:func:`ejecta.grappler.model.contact_timeconst`). So each control period the controller
-gives every link whose joints from the ring outwards are all locked the bus's inverse weights,
-and every other link its compiled ones. Checked here: the weights follow the locks through a
-capture, and at a configuration with several locked links pressing on the rock the regulariser
-of every rock contact equals the one on the held scene, where the arms are fused with the bus.
+pad (:func:`ejecta.grappler.model.contact_timeconst`). With the option on, each control period
+the controller gives every link whose joints from the ring outwards are all locked the bus's
+inverse weights, and every other link its compiled ones. Checked here: the weights follow the
+locks through a capture, and at a configuration with several locked links pressing on the rock
+the regulariser of every rock contact equals the one on the held scene, where the arms are
+fused with the bus.
 """
 
 import mujoco
@@ -28,6 +30,7 @@ CASE = {
     "seed": 5,
     "design": "auto",
     "rock.spin_tilt": 0.3,
+    "sim.rigid_lock_contacts": True,
 }
 
 

@@ -148,10 +148,9 @@ def test_days_command_prints_the_default_first(tmp_path):
 
 def test_default_scenario_on_launches_the_search_never_saw():
     """README / closing note: the shipped design on the validation replicates 2..5 (7 days each,
-    launches the design search did not score it on) returns 27.5 samples/week (110 samples,
-    Garwood 95 % [22.6, 33.1]; 111 in the search's own validation, before contacts on locked
-    links were made as stiff as on a rigid arm). Goal of issue 16: >= 20 with <= 8 daughters,
-    here on the lower bound. Seeded: the count may only improve."""
+    launches the design search did not score it on) returns 27.75 samples/week (111 samples,
+    Garwood 95 % [22.8, 33.4], the search's own validation figure). Goal of issue 16: >= 20 with
+    <= 8 daughters, here on the lower bound. Seeded: the count may only improve."""
     import json
     from pathlib import Path
 
@@ -165,5 +164,5 @@ def test_default_scenario_on_launches_the_search_never_saw():
     samples = sum(
         sum(run_days_task(sj, name, r).column("success").to_pylist()) for r in range(2, 6)
     )
-    assert samples >= 110
+    assert samples >= 111
     assert poisson_rate_interval(samples, 4.0)[0] >= 20.0

@@ -245,11 +245,11 @@ class SimConfig(StrictModel):
     gravity: Literal["zero", "bennu"] = "zero"
     friction: float = Field(0.6, ge=0.0, le=2.0, description="sliding friction coefficient [-]")
     rigid_lock_contacts: bool = Field(
-        True,
-        description="a link held rigid with the bus by locked joints takes the bus's inverse "
-        "weights in MuJoCo's contact regulariser, so its contacts are as stiff as the contact "
-        "calibration (a rigidly held pad) assumes; False: the free link's compile-time weights "
-        "(ejecta.grappler.model, 'Locked links')",
+        False,
+        description="study option: a link held rigid with the bus by locked joints takes the "
+        "bus's inverse weights in MuJoCo's contact regulariser (its rock contacts as stiff as "
+        "the rigid-pad calibration assumes; switching weights makes lock-torque spikes); "
+        "False: MuJoCo's compile-time weights (ejecta.grappler.model, 'Locked links')",
     )
 
 

@@ -579,6 +579,7 @@ def family_table(df: pd.DataFrame) -> pd.DataFrame:
 def family_meta(grid: dict[str, tuple[float, ...]], rocks: int, root_seed: int) -> dict[str, Any]:
     """Metadata of the family envelope (designs, masses, method, command)."""
     from ejecta import __version__
+    from ejecta.grappler.config import GrappleScenario
     from ejecta.grappler.designs import FAMILY, FAMILY_NAME
 
     designs = {d.name: d.as_dict() for d in FAMILY}
@@ -595,8 +596,8 @@ def family_meta(grid: dict[str, tuple[float, ...]], rocks: int, root_seed: int) 
         "cell_design": "each diameter node measured with default_design_for(diameter)",
         "interval": "Wilson score 95 %",
         "success": "caged (9 pulls) and damped and not crushed (Hertz peak pressure <= strength)",
-        "contact_model": "links held rigid by locked joints weighted as the bus in MuJoCo's "
-        "contact regulariser (sim.rigid_lock_contacts)",
+        "contact_model": "sim.rigid_lock_contacts = "
+        f"{GrappleScenario().sim.rigid_lock_contacts} (ejecta.grappler.model, 'Locked links')",
         "rock": "irregular hull, seeded shape/attitude, offset and tilt azimuths seeded; "
         "tilt = misalign_deg",
         "command": "ejecta grapple envelope --design default --out "

@@ -30,17 +30,20 @@ servo and that time constant (:func:`geometric_timestep`), and the joint locks a
 constraints of two steps (:func:`lock_timeconst`). While every drive is locked the arms are one
 rigid body with the bus: :func:`build_held_model` compiles that scene (the cage test's).
 
-Locked links (issue 14; ``benchmarks/bench_grappler.py --lock-stiffness`` and ``--lock-study``):
-MuJoCo's soft contact is mass-normalised and takes its regulariser from inverse weights computed
-at compile time (``body_invweight0``), which see a link's own light inertia through its hinges and
-not the worm lock holding it. So each control period a link whose joints from the ring outwards
-are all locked is given the bus's inverse weights (``sim.rigid_lock_contacts``, the default;
-:func:`ejecta.grappler.kernels.write_commands`), and its contacts regularise as on a rigid arm,
-as the rigid-pad calibration of :func:`contact_timeconst` assumes
-(``tests/grappler/test_grappler_lock_contacts.py``). What remains softer than a rigid arm is the
-locks' own compliance (a time constant of two steps on a light link): at the probe configuration
-the rock's contact force is 0.81 N with the compiled weights, 3.17 N with the rule, 20.4 N with the
-arms fused with the bus.
+Locked links (issue 14; ``benchmarks/bench_grappler.py --lock-stiffness`` and ``--lock-study``,
+a known limitation): MuJoCo's soft contact is mass-normalised and takes its regulariser from
+inverse weights computed at compile time (``body_invweight0``), which see a link's own light
+inertia through its hinges and not the worm lock holding it; the locks themselves have a
+two-step time constant on a light link. Contacts on locked links are therefore softer than the
+rigid-pad calibration of :func:`contact_timeconst` assumes: at one configuration the rock's
+contact force is 0.81 N here against 20.4 N with the arms fused with the bus. The study option
+``sim.rigid_lock_contacts`` gives a link whose joints from the ring outwards are all locked the
+bus's inverse weights (:func:`ejecta.grappler.kernels.write_commands`;
+``tests/grappler/test_grappler_lock_contacts.py``): 3.17 N there, and on 100 paper contacts no
+outcome changes while peak forces rise x1.56 and pressures x1.14. It stays off: switching a
+link's weights when it locks gives lock-torque spikes (a drive above its holding limit in 97 of
+the 100 captures, 11 without it) - a consistent model would weight every link as rigid from the
+start, or run the locked phase on the fused scene with the same contact stiffness.
 
 Angles are radians: ``<compiler angle="radian"/>`` is written explicitly because MJCF defaults
 to degrees (REFERENCES.md section 6).
