@@ -19,16 +19,21 @@ Side by side in one process, on the design the mission sends for the issue's che
   (:func:`mujoco_share`, ``run_capture``'s ``mujoco_time_s``, which counts the steps the
   compiled stretches take): MuJoCo's rate on exactly the states ours visits.
 
-Measured (check rock, 2 ms step, 2 cores, three runs): ours 37.7-38.8 sim s per wall s,
-0.59-0.61 of bare ``mj_step`` (63.6-63.8); MuJoCo inside the capture 47.3-47.6, 80-81 % of its
-wall time; the Python period loop 25.1-25.5. Before the compiled stretches: ours 26.8-31.4 with
-MuJoCo 67-69 % of the wall time.
+Measured (check rock, 2 ms step, 2 cores, three runs, default contact model ``"rigid_pad"``):
+ours 41.2-42.7 sim s per wall s, 0.66-0.68 of bare ``mj_step`` (62.4-63.2); MuJoCo inside the
+capture 49.9-50.2, 83-84 % of its wall time; the Python period loop 26.5-27.2. Before: 37.7-38.8
+(compiled stretches, the scenes parsed from text, MuJoCo's compile-time contact weights), and
+26.8-31.4 before the compiled stretches.
 
-Where the time goes now (MuJoCo's timers, check case): a deployment step ~59 us (constraint
+Where the time goes now (MuJoCo's timers, check case): a deployment step ~50-60 us (constraint
 solver ~30 %, narrow phase ~17 %), a step of the cage test's held scene ~27 us (narrow phase
-~75 %: the rock mesh against the links, with or without contact); what is ours is ~20 % of a
-capture: building the two scenes (~4.5 ms: MJCF compile ~1.7 ms each, the seeded rock ~1 ms),
-the approach and close periods in Python, the success test. Earlier rounds (cProfile and
+~75 %: the rock mesh against the links, with or without contact); what is ours is ~17 % of a
+capture: building the two scenes (~3.8 ms: each compiled from a copy of its design's parsed
+template, ~1 ms a compile; the seeded rock ~0.7 ms), the approach and close periods in Python,
+the success test. Taken in the last round: the templates (an MJCF parse and its text were
+~1.3 ms a scene), a vectorised rock centroid (bit-identical), the cage test's pulls restarted
+from the saved state instead of a fresh ``MjData`` (0.4 ms each), and ``qpos`` snapshots written
+inside the compiled stretches (38 -> 2 stretch calls a capture). Earlier rounds (cProfile and
 MuJoCo's timers): ``mj_step`` was ~85 % of a capture's wall time (per step: narrow phase of the rock
 mesh against the links ~25 %, constraint solver with the 36 joint locks ~30 %), half of it in
 the cage test's nine pulls (now on the rigid held scene,
@@ -49,18 +54,22 @@ run, is below :data:`TARGET_RATIO_TO_BARE`: the issue's target of
 :data:`ISSUE_BARE_SIM_S_PER_WALL_S` (the absolute figure is printed too, met or missed).
 Optional sweep throughput (serial vs 2 dask workers) with ``--sweep``.
 
-``--lock-stiffness`` prints a contact-modelling finding (:func:`lock_stiffness_probe`): at one
-configuration the rock's contact force is 0.81 N on the shipped model, 3.17 N with the study
-option ``sim.rigid_lock_contacts`` (locked links weighted as the bus) and 20.4 N with the arms
-fused with the bus. MuJoCo takes a contact's softness from compile-time inverse weights that see
-a link's own inertia, not its worm lock; the rest of the gap is the locks' compliance (the deepest
-contact separates at 18 mm/s). It is also why the hold does not run on the cheaper fused scene:
-switching scenes made force spikes (peak forces up to 3.8x on 8 of 40 paper contacts).
-``--lock-study N`` runs N paper contacts as shipped and with the option; N = 100 (26 s): captured
-100 and 100, no crushes, peak force x1.56 [1.41, 1.73], pressure x1.14 [1.10, 1.20], the largest
-pressure 2.8e5 -> 4.1e5 Pa against the 4.4e5 Pa strength, and a drive torque above its holding
-limit in 97 captures against 11 (the option's switch of weights when a link locks makes
-lock-torque spikes, which is why it stays off).
+``--lock-stiffness`` prints a contact-modelling finding (:func:`lock_stiffness_probe`) on
+MuJoCo's compile-time weights (``sim.contact_model = "compiled"``): at one configuration the
+rock's contact force is 0.81 N with them, 3.17 N with locked links weighted as the bus and
+20.4 N with the arms fused with the bus (a snapshot of a soft run's penetrations on stiffer
+models, so only the order matters). MuJoCo takes a contact's softness from compile-time inverse
+weights that see a link's own inertia, not its worm drive. It is also why the hold does not run
+on the cheaper fused scene: switching scenes made force spikes (peak forces up to 3.8x on 8 of
+40 paper contacts, on the compiled weights).
+``--lock-study N`` runs N paper contacts on each contact model of :data:`LOCK_VARIANTS`; N = 100
+(~70 s), against the default ``"rigid_pad"`` (100 captured, none crushed, largest pressure
+3.3e5 Pa against the 4.4e5 Pa strength, a drive torque above its holding limit in 46 captures,
+median peak 0.91 of the limit, largest 4.9): ``"compiled"`` peak force x0.64 [0.56, 0.73],
+pressure x0.86 [0.82, 0.91], 11 captures over the holding limit; ``"locked_links_as_bus"`` and
+``"all_links_as_bus"`` the default's rock forces (x1.01, x0.99) but lock torques at a median
+6.5x and 4.5x the holding limit (largest 100x, 2340x) and, for the second, 2 crushed rocks: the
+over-stiff link-link contacts fight the locks (ejecta.grappler.model, 'Contact model').
 
 ``--convergence N`` also runs the timestep study of issue 14 item 1 on N contacts drawn from the
 paper population (seed 123; each at its geometric step, at half of it, and at the geometric step
@@ -68,14 +77,14 @@ with the rock's initial offset moved by 0.1 um and by 10 um, :data:`PERTURBATION
 how many outcomes change (with the Wilson interval; target <= 2 %) and how much the peak force
 and pressure move: per case (the issue's 10 %), and over the population as the median of the
 paired ratios and the ratios of the means and 90th percentiles, with paired bootstrap intervals
-(the numbers quoted in ``tests/grappler/test_grappler_convergence.py``; N = 100 takes ~70 s).
+(the numbers quoted in ``tests/grappler/test_grappler_convergence.py``; N = 100 takes ~80 s).
 
 ``--halvings N [--levels K]`` follows N of the same contacts from the geometric step through
 K - 1 halvings (default down to h/8) and prints, per halving, the paired median ratios of the
 peak force and pressure with bootstrap intervals (N = 40, K = 4: ~30 s).
 
 Usage: ``.venv/bin/python benchmarks/bench_grappler.py [--quick] [--sweep] [--convergence N]
-[--halvings N [--levels K]]``;
+[--halvings N [--levels K]] [--lock-stiffness] [--lock-study N]``;
 writes ``results/bench/grappler.json``.
 """
 
@@ -173,12 +182,12 @@ def lock_stiffness_probe() -> dict[str, float]:
     MuJoCo's soft contact is mass-normalised: its regulariser ``efc_R`` comes from the bodies'
     inverse weights computed at compile time (``body_invweight0``), which see a link's own
     light inertia through its hinges, not the worm lock that holds it. The probe case runs with
-    those compiled weights (the shipped model) to the start of its hold; at that configuration
-    (same velocities) this prints the total normal force on the rock with the compiled weights,
-    with the study option ``sim.rigid_lock_contacts`` (links held rigid by locked joints
-    weighted as the bus, :func:`ejecta.grappler.kernels.write_commands`) and on the held scene,
-    where the
-    arms are fused rigidly with the bus as the contact calibration
+    those compiled weights (``sim.contact_model = "compiled"``, the default before the
+    ``"rigid_pad"`` pairs) to the start of its hold; at that configuration (same velocities)
+    this prints the total normal force on the rock with the compiled weights, with links held
+    rigid by locked joints weighted as the bus (the ``"locked_links_as_bus"`` option,
+    :func:`ejecta.grappler.kernels.write_commands`) and on the held scene, where the arms are
+    fused rigidly with the bus as the contact calibration
     (:func:`ejecta.grappler.model.contact_timeconst`) assumes.
     """
     import numpy as np
@@ -199,7 +208,7 @@ def lock_stiffness_probe() -> dict[str, float]:
             float(d.efc_vel[d.contact[deep].efc_address]),
         )
 
-    gm = build_model(scenario_with(**LOCK_PROBE))
+    gm = build_model(scenario_with(**LOCK_PROBE, **{"sim.contact_model": "compiled"}))
     d = initial_data(gm)
     ctl = CaptureController(gm, d)
     while ctl.state != State.HOLD:
@@ -233,7 +242,7 @@ def lock_stiffness_probe() -> dict[str, float]:
         f"lock stiffness ({out['contacts']:.0f} contacts, {out['locked_links']:.0f} links held "
         f"rigid, start of the hold), rock contact force: {compiled:.2f} N with the compiled "
         f"weights (largest efc_R {r_compiled:.2f}), {shipped:.2f} N with the locked links "
-        f"weighted as the bus (efc_R {r_shipped:.2f}, the study option), {rigid:.2f} N with the "
+        f"weighted as the bus (efc_R {r_shipped:.2f}), {rigid:.2f} N with the "
         f"arms fused with the bus (efc_R {r_rigid:.2f}); the rest is the locks' compliance: the "
         f"deepest contact separates at {v_compiled * 1e3:.1f} mm/s on the locked scene, "
         f"{v_rigid * 1e3:.1f} mm/s on the fused one"
@@ -241,11 +250,22 @@ def lock_stiffness_probe() -> dict[str, float]:
     return out
 
 
+#: The contact models of the lock study (``sim.contact_model``): the shipped one first.
+LOCK_VARIANTS = (
+    ("rigid_pad", {}),
+    ("compiled", {"sim.contact_model": "compiled"}),
+    ("locked_links_as_bus", {"sim.contact_model": "locked_links_as_bus"}),
+    ("all_links_as_bus", {"sim.contact_model": "all_links_as_bus"}),
+)
+
+
 def lock_study(n: int) -> dict[str, object]:
-    """``n`` paper contacts as shipped (MuJoCo's compiled contact weights) and with the study
-    option ``sim.rigid_lock_contacts`` (locked links weighted as the bus): captures, crushes,
-    changed outcomes, the paired median ratios of peak force and pressure (option / shipped),
-    and the captures in which a drive's torque exceeds its holding (self-locking) limit."""
+    """``n`` paper contacts on each contact model of :data:`LOCK_VARIANTS` (``sim.contact_model``:
+    the default ``"rigid_pad"``, MuJoCo's ``"compiled"`` weights, ``"locked_links_as_bus"``
+    switched as links lock, ``"all_links_as_bus"`` from the start): per model the captures,
+    crushes, outcomes changed against the default, the paired median ratios of peak force and
+    pressure (model / default), the largest pressure, and the captures in which a drive's
+    torque exceeds its holding (self-locking) limit."""
     from collections import Counter
 
     import numpy as np
@@ -253,47 +273,46 @@ def lock_study(n: int) -> dict[str, object]:
     from ejecta.stats import wilson_interval
 
     contacts = _paper_contacts(n)
-    on = {"sim.rigid_lock_contacts": True}
     scenarios = [scenario_with(offset=o, **kw) for kw, o in contacts]
-    base = [run_capture(sc) for sc in scenarios]
-    stiff = [run_capture(scenario_with(offset=o, **kw, **on)) for kw, o in contacts]
     limits = np.array([sc.drive.holding_torque for sc in scenarios])
-    over = [
-        int(np.sum(np.array([r["peak_drive_torque_nm"] for r in rows]) > limits))
-        for rows in (base, stiff)
-    ]
-    rng = np.random.default_rng(5)
-    fa = np.array([r["peak_contact_force_n"] for r in base])
-    fb = np.array([r["peak_contact_force_n"] for r in stiff])
-    pa = np.array([r["peak_contact_pressure_pa"] for r in base])
-    pb = np.array([r["peak_contact_pressure_pa"] for r in stiff])
-    caught = [sum(r["captured"] for r in rows) for rows in (base, stiff)]
-    lo, hi = wilson_interval(np.array(caught), np.array([n, n]))
-    out = {
-        "n": n,
-        "captured": caught,
-        "captured_wilson95": [[float(lo[i]), float(hi[i])] for i in range(2)],
-        "crushed": [sum(r["crushed"] for r in rows) for rows in (base, stiff)],
-        "changed": sum(a["captured"] != b["captured"] for a, b in zip(base, stiff, strict=True)),
-        "force_ratio": _paired_ratio(fa, fb, rng),
-        "pressure_ratio": _paired_ratio(pa, pb, rng),
-        "pressure_p90_ratio": float(np.percentile(pb / pa, 90)),
-        "max_pressure_pa": [float(pa.max()), float(pb.max())],
-        "strength_pa": float(base[0]["rock_strength_pa"]),
-        "torque_over_holding": over,
-        "reasons_option": dict(Counter(r["reason"] for r in stiff if not r["captured"])),
+    runs = {
+        name: [run_capture(scenario_with(offset=o, **kw, **on)) for kw, o in contacts]
+        for name, on in LOCK_VARIANTS
     }
-    print(
-        f"lock study, {n} paper contacts (shipped compiled weights vs locked links weighted as "
-        f"the bus): captured {caught[0]} vs {caught[1]}, crushed {out['crushed'][0]} vs "
-        f"{out['crushed'][1]}, {out['changed']} outcomes changed; peak force "
-        f"x{out['force_ratio'][0]:.2f} {[round(x, 2) for x in out['force_ratio'][1]]}, peak "
-        f"pressure x{out['pressure_ratio'][0]:.2f} "
-        f"{[round(x, 2) for x in out['pressure_ratio'][1]]} (90th pct of the ratios "
-        f"x{out['pressure_p90_ratio']:.2f}); largest pressure {pa.max():.3g} vs {pb.max():.3g} "
-        f"Pa against the {out['strength_pa']:.3g} Pa strength; a drive torque above its holding "
-        f"limit in {over[0]} vs {over[1]} captures; failures {out['reasons_option']}"
-    )
+    base = runs[LOCK_VARIANTS[0][0]]
+    fa = np.array([r["peak_contact_force_n"] for r in base])
+    pa = np.array([r["peak_contact_pressure_pa"] for r in base])
+    out: dict[str, object] = {"n": n, "strength_pa": float(base[0]["rock_strength_pa"])}
+    print(f"lock study, {n} paper contacts (strength {out['strength_pa']:.3g} Pa):")
+    for name, rows in runs.items():
+        rng = np.random.default_rng(5)
+        fb = np.array([r["peak_contact_force_n"] for r in rows])
+        pb = np.array([r["peak_contact_pressure_pa"] for r in rows])
+        caught = sum(r["captured"] for r in rows)
+        torque = np.array([r["peak_drive_torque_nm"] for r in rows]) / limits
+        lo, hi = wilson_interval(np.array([caught]), np.array([n]))
+        row = {
+            "captured": caught,
+            "captured_wilson95": [float(lo[0]), float(hi[0])],
+            "crushed": sum(r["crushed"] for r in rows),
+            "changed": sum(a["captured"] != b["captured"] for a, b in zip(base, rows, strict=True)),
+            "force_ratio": _paired_ratio(fa, fb, rng),
+            "pressure_ratio": _paired_ratio(pa, pb, rng),
+            "max_pressure_pa": float(pb.max()),
+            "torque_over_holding": int(np.sum(torque > 1.0)),
+            "torque_to_holding_median_max": [float(np.median(torque)), float(torque.max())],
+            "reasons": dict(Counter(r["reason"] for r in rows if not r["captured"])),
+        }
+        out[name] = row
+        print(
+            f"  {name:24s} captured {caught}, crushed {row['crushed']}, {row['changed']} "
+            f"changed; peak force x{row['force_ratio'][0]:.2f} "
+            f"{[round(x, 2) for x in row['force_ratio'][1]]}, pressure "
+            f"x{row['pressure_ratio'][0]:.2f} {[round(x, 2) for x in row['pressure_ratio'][1]]}"
+            f", largest {row['max_pressure_pa']:.3g} Pa; a drive torque above its holding "
+            f"limit in {row['torque_over_holding']} captures (peak / limit: median "
+            f"{np.median(torque):.2f}, largest {torque.max():.1f}); failures {row['reasons']}"
+        )
     return out
 
 

@@ -38,13 +38,18 @@ CASES = [
 ]
 
 
-def _run(kw: dict, overrides: dict, compiled: bool, scratch=None) -> CaptureController:
+def _run(
+    kw: dict, overrides: dict, compiled: bool, scratch=None, snap_rows: int | None = None
+) -> CaptureController:
     sc = scenario_with(design="auto", **kw, **overrides)
     gm = build_model(sc)
     d = initial_data(gm)
     ctl = CaptureController(gm, d)
     if scratch is not None:
         ctl._scratch = scratch
+    if snap_rows is not None:  # snapshot rows that fill up during the capture
+        ctl.log.snap_qpos = np.zeros((snap_rows, gm.model.nq))
+        ctl.log.snap_t = np.zeros(snap_rows)
     while ctl.state not in (State.CHECK, State.FAILED):
         if compiled:
             ctl.advance(math.inf)
@@ -77,6 +82,14 @@ def test_compiled_stretches_equal_the_python_loop(kw, overrides):
 def test_too_small_scratch_grows_and_changes_nothing():
     a = _run(CHECK, {}, compiled=True, scratch=mjcall.scratch(n_con=1, n_efc=1))
     b = _run(CHECK, {}, compiled=False)
+    _assert_same(a, b)
+
+
+def test_full_snapshot_rows_grow_and_change_nothing():
+    a = _run(CHECK, {}, compiled=True, snap_rows=2)
+    b = _run(CHECK, {}, compiled=False)
+    assert a.log.snap_t.shape[0] > 2 and a.log.qpos.shape[0] > 20
+    np.testing.assert_array_equal(a.log.qpos_t, np.sort(a.log.qpos_t))
     _assert_same(a, b)
 
 

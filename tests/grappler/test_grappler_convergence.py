@@ -1,31 +1,31 @@
 """Timestep convergence (issue 14, item 1): a regression guard on eight seeded captures
 (family members xs, s and m; 6 mm - 3.5 cm rocks), and what is and is not converged.
 
-Measured with ``benchmarks/bench_grappler.py --convergence 100`` (100 contacts drawn from the
-paper population, members s and m; each at its geometric step, at half of it, and at the
-geometric step with the rock's initial offset moved by 0.1 um and by 10 um):
+Measured with ``benchmarks/bench_grappler.py --convergence 100 --halvings 40`` (100 contacts
+drawn from the paper population, members s and m; each at its geometric step, at half of it,
+and at the geometric step with the rock's initial offset moved by 0.1 um and by 10 um; the
+default contact model ``"rigid_pad"``):
 
 * outcomes: halving the step changes 0 of 100 (Wilson 95 % [0, 3.7] %; the issue's limit is
   2 %), either nudge 0 of 100; 100 of 100 captured in each run. A separate 40-contact draw
-  captured 40, 39, 39 and 40 at h, h/2, h/4 and h/8. Here: none of eight changes (asserted);
+  captured 40 of 40 at each of h, h/2, h/4 and h/8. Here: none of eight changes (asserted);
 * peak force (``peak_contact_force_n``, the largest 20 ms average of the total normal force on
-  the rock), per case: NOT converged to 10 %. Halving leaves 7 % of the cases within 10 %
-  (median |change| 82 %), and a 10 um nudge of the initial offset, 240x finer than the 2.4 mm
-  the terminal phase delivers, leaves 20 % within 10 % (median |change| 45 %): a single
+  the rock), per case: NOT converged to 10 %. Halving leaves 14 % of the cases within 10 %
+  (median |change| 79 %), and a 10 um nudge of the initial offset, 240x finer than the 2.4 mm
+  the terminal phase delivers, leaves 21 % within 10 % (median |change| 44 %): a single
   trajectory's peak is chaotic, set by which link squeezes the rock against a locked one and
-  when. Over the population it is NOT converged either: the paired median ratio is 0.76
-  (bootstrap 95 % [0.66, 0.97]) for h/2 against h and 0.80 [0.63, 1.02] for h/4 against h/2
-  (40 contacts, ``--halvings 40``) and 0.90 [0.81, 1.31] for h/8 against h/4 (means 249, 187,
-  166, 140 mN), while the 10 um nudge gives 0.99 [0.92, 1.08]: the geometric step
-  over-estimates the peaks (1.8x on the mean against h/8; conservative for the crush test),
-  and single cases followed to h/16 keep wandering (check rock: 94, 56, 14, 10, 51 mN);
-* peak contact pressure (the crush test, ~ F^(1/3)): 30 % of cases within 10 %, paired median
-  ratio 0.92 [0.89, 0.96] for h/2 against h, 0.95 [0.88, 1.01] for h/4 against h/2 and 0.97
-  [0.95, 1.03] for h/8 against h/4: converging, within 10 % as a population statistic at every
-  halving, not per case. Asserted on the
-  eight cases here: the paired median ratio within 10 % (measured 0.95);
-* the 0.1 um nudge at the geometric step leaves 74 % of peak forces within 10 % but moves some
-  single peaks by -61 .. +421 %: single peaks are sensitive to the initial state as well as to
+  when. Over the population the paired median ratio is 0.86 (bootstrap 95 % [0.62, 1.02]) for
+  h/2 against h; on 40 contacts (``--halvings 40``) 1.05 [0.82, 1.22], 0.76 [0.54, 0.85] and
+  1.28 [0.91, 1.57] per halving to h/8 (means 531, 425, 375, 399 mN): no trend with the step,
+  but a spread wider than 10 % even as a population statistic, while the 10 um nudge gives
+  1.00 [0.93, 1.08];
+* peak contact pressure (the crush test, ~ F^(1/3)): 34 % of cases within 10 %, paired median
+  ratio 0.94 [0.90, 0.99] for h/2 against h; on 40 contacts 0.97 [0.91, 1.00], 0.94 [0.86,
+  1.00] and 0.99 [0.97, 1.09] per halving: within 10 % as a population statistic at every
+  halving, not per case. Asserted on the eight cases here: the paired median ratio within 10 %
+  (measured 0.99);
+* the 0.1 um nudge at the geometric step leaves 64 % of peak forces within 10 % but moves some
+  single peaks by -68 .. +1196 %: single peaks are sensitive to the initial state as well as to
   the step (asserted: some of the eight move by > 10 %).
 """
 

@@ -67,3 +67,32 @@ def test_cage_test_on_the_held_scene_matches_the_locked_joints(held):
     # the 6 mm limit.
     diff = np.abs(disp - ref)
     assert np.median(diff) < 1e-4 and diff.max() < 0.25 * limit, diff
+
+
+def test_pulls_restart_from_the_saved_state_as_from_a_fresh_copy(held):
+    """The pulls run in the saved data itself, restarted from its integration state: the
+    displacements are those of pulls from a fresh copy each time, bit for bit, and the saved
+    data is left in its state."""
+    from ejecta.grappler.capture import PULL_DIRECTIONS
+
+    ctl = held
+    hm = build_held_model(ctl.gm, ctl.q)
+    saved = held_data(hm, ctl.gm, ctl.d)
+    qpos0, qvel0 = saved.qpos.copy(), saved.qvel.copy()
+    c = ctl.cfg.controller
+    disp = pull_displacements(hm.model, saved, hm.rock_body, hm.bus_body, c)
+    np.testing.assert_array_equal(saved.qpos, qpos0)
+    np.testing.assert_array_equal(saved.qvel, qvel0)
+    m, rock, bus = hm.model, hm.rock_body, hm.bus_body
+    mass = float(m.body_mass[rock])
+    ref = np.zeros(len(PULL_DIRECTIONS))
+    for i, u in enumerate(PULL_DIRECTIONS):
+        work = held_data(hm, ctl.gm, ctl.d)  # a fresh copy of the held state
+        r_bus = work.xmat[bus].reshape(3, 3)
+        r0 = r_bus.T @ (work.xipos[rock] - work.xpos[bus])
+        work.xfrc_applied[rock, :3] = r_bus @ (mass * c.pull_accel * u)
+        work.xfrc_applied[bus, :3] = -work.xfrc_applied[rock, :3]
+        mujoco.mj_step(m, work, max(1, round(c.pull_time / m.opt.timestep)))
+        r_bus = work.xmat[bus].reshape(3, 3)
+        ref[i] = np.linalg.norm(r_bus.T @ (work.xipos[rock] - work.xpos[bus]) - r0)
+    np.testing.assert_array_equal(disp, ref)

@@ -1,16 +1,20 @@
-"""The study option ``sim.rigid_lock_contacts``: rock contacts on locked links as stiff as on
-a rigid arm.
+"""Contact models (``sim.contact_model``): the rock's contacts as stiff as the rigid-pad
+calibration assumes.
 
 MuJoCo's soft contact is mass-normalised: its regulariser ``efc_R`` comes from the bodies'
 inverse weights computed at compile time (``body_invweight0``), which for a link see its own
-light inertia through its hinges. A worm-locked link is rigid with the bus (it is not
-back-drivable), and the contact time constant was calibrated for a rock meeting a rigidly held
-pad (:func:`ejecta.grappler.model.contact_timeconst`). With the option on, each control period
-the controller gives every link whose joints from the ring outwards are all locked the bus's
-inverse weights, and every other link its compiled ones. Checked here: the weights follow the
-locks through a capture, and at a configuration with several locked links pressing on the rock
-the regulariser of every rock contact equals the one on the held scene, where the arms are
-fused with the bus.
+light inertia through its hinges. A worm-driven link is not back-drivable, locked or driving,
+and the contact time constant was calibrated for a rock meeting a rigidly held pad
+(:func:`ejecta.grappler.model.contact_timeconst`).
+
+* ``"rigid_pad"`` (the default): explicit rock-link pairs whose impedance compensates the link's
+  compiled weight (:func:`ejecta.grappler.model.rigid_pad_impedance`). Checked here: every rock
+  contact, on locked and on driven links, regularises as on the held scene (arms fused with the
+  bus) within 5 %, where MuJoCo's compiled weights make it 1.5-7x softer.
+* ``"locked_links_as_bus"`` (a study option): each control period the controller gives every
+  link whose joints from the ring outwards are all locked the bus's inverse weights, and every
+  other link its compiled ones. Checked here: the weights follow the locks through a capture,
+  and rock contacts on links held rigid regularise as on the held scene.
 """
 
 import mujoco
@@ -30,7 +34,7 @@ CASE = {
     "seed": 5,
     "design": "auto",
     "rock.spin_tilt": 0.3,
-    "sim.rigid_lock_contacts": True,
+    "sim.contact_model": "locked_links_as_bus",
 }
 
 
@@ -58,6 +62,48 @@ def test_locked_links_take_the_bus_weights_and_free_links_their_own():
     np.testing.assert_array_equal(w[gm.bus_body], gm.invweight0[gm.bus_body])
 
 
+def _rock_rows(m, dd, rock):
+    """efc_R of each rock contact's normal row, by the other geom's name."""
+    out = {}
+    for i in range(dd.ncon):
+        c = dd.contact[i]
+        if rock in (c.geom1, c.geom2) and c.efc_address >= 0:
+            other = c.geom1 if c.geom2 == rock else c.geom2
+            out[mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, other)] = dd.efc_R[c.efc_address]
+    return out
+
+
+@pytest.mark.parametrize("model", ["rigid_pad", "compiled"])
+def test_rigid_pad_rock_contacts_regularise_as_on_the_fused_arm(model):
+    """The default's rock contacts, on driven and on locked links alike, regularise as on the
+    scene with the arms fused with the bus; MuJoCo's compiled weights make them softer."""
+    gm = build_model(scenario_with(**{**CASE, "sim.contact_model": model}))
+    assert gm.model.npair == (gm.link_geoms.size if model == "rigid_pad" else 0)
+    d = initial_data(gm)
+    ctl = CaptureController(gm, d)
+    ratios = {"driven": [], "locked": []}
+    while ctl.state not in (State.CHECK, State.FAILED) and len(ratios["driven"]) < 40:
+        ctl.step()
+        full = _rock_rows(gm.model, d, gm.rock_geom)
+        if not full:
+            continue
+        hm = build_held_model(gm, ctl.q)
+        hd = held_data(hm, gm, d)
+        rock_h = mujoco.mj_name2id(hm.model, mujoco.mjtObj.mjOBJ_GEOM, "g_rock")
+        held = _rock_rows(hm.model, hd, rock_h)
+        for name, r in full.items():
+            if name in held and name.startswith("g_a"):
+                i, k = (int(x) for x in name[3:].split("l"))
+                kind = "locked" if ctl.mode[i * gm.shape[1] + k] == HOLD else "driven"
+                ratios[kind].append(r / held[name])
+    assert ratios["driven"] and ratios["locked"], ratios
+    every = np.concatenate([ratios["driven"], ratios["locked"]])
+    if model == "rigid_pad":
+        np.testing.assert_allclose(every, 1.0, rtol=0.05)
+    else:
+        assert np.median(every) > 1.5
+
+
 def test_rock_contacts_on_locked_links_regularise_as_on_the_rigid_arm():
     gm = build_model(scenario_with(**CASE))
     d = initial_data(gm)
@@ -75,17 +121,8 @@ def test_rock_contacts_on_locked_links_regularise_as_on_the_rigid_arm():
     rock_h = mujoco.mj_name2id(hm.model, mujoco.mjtObj.mjOBJ_GEOM, "g_rock")
     rigid = _rigid_links(ctl).ravel()
 
-    def rock_rows(m, dd, rock):
-        out = {}
-        for i in range(dd.ncon):
-            c = dd.contact[i]
-            if rock in (c.geom1, c.geom2) and c.efc_address >= 0:
-                other = c.geom1 if c.geom2 == rock else c.geom2
-                out[mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, other)] = dd.efc_R[c.efc_address]
-        return out
-
-    full = rock_rows(gm.model, d, gm.rock_geom)
-    held = rock_rows(hm.model, hd, rock_h)
+    full = _rock_rows(gm.model, d, gm.rock_geom)
+    held = _rock_rows(hm.model, hd, rock_h)
     names = {
         f"g_a{i}l{k}": i * gm.shape[1] + k for i in range(gm.shape[0]) for k in range(gm.shape[1])
     }

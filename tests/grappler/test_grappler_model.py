@@ -85,3 +85,61 @@ def test_bad_input_names_the_argument(kw, key):
 def test_base_ring_outside_the_face_is_rejected():
     with pytest.raises(ValueError, match="base_radius"):
         build_model(scenario_with(**{"arms.base_radius": 0.08}))
+
+
+def test_solid_centroid_is_the_face_loop_bit_for_bit():
+    """The vectorised centroid of the seeded rocks is the per-face loop it replaced, exactly
+    (so every seeded rock, and the shipped envelope, is unchanged), and a cube's is its centre."""
+    from scipy.spatial import ConvexHull
+
+    from ejecta.grappler.model import solid_centroid
+
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        pts = rng.normal(size=(40, 3)) * rng.uniform(0.5, 1.5, 3)
+        faces = ConvexHull(pts).simplices
+        c, vol = np.zeros(3), 0.0
+        for a, b, d in pts[faces]:
+            v6 = abs(float(np.dot(a, np.cross(b, d))))
+            vol += v6
+            c += v6 * (a + b + d) / 4.0
+        assert np.array_equal(solid_centroid(pts, faces), c / vol)
+    cube = np.array([[x, y, z] for x in (0, 2) for y in (0, 2) for z in (0, 2)], float) - 0.5
+    assert solid_centroid(cube, ConvexHull(cube).simplices) == pytest.approx([0.5, 0.5, 0.5])
+
+
+@pytest.mark.parametrize("design", ["xs", "s", "m", "l"])
+@pytest.mark.parametrize("shape", ["irregular", "sphere", "ellipsoid"])
+def test_scene_from_its_template_is_the_mjcf_scene_bit_for_bit(design, shape):
+    """build_model and build_held_model compile a copy of the design's parsed scene with the
+    case's values set: the model is the one the MJCF text compiles to, byte for byte (MJB),
+    for every case in a sequence that reuses the template (rock, offset, spin, speed, seed and
+    held angles all varying)."""
+    from ejecta.grappler.model import build_held_model, rigid_pad_impedance
+
+    def mjb(m):
+        buf = np.zeros(mujoco.mj_sizeModel(m), np.uint8)
+        mujoco.mj_saveModel(m, None, buf)
+        return buf
+
+    rng = np.random.default_rng(11)
+    kw = {} if shape == "irregular" else {"rock.shape": shape}
+    for seed in range(3):
+        sc = scenario_with(
+            rock_size=float(rng.uniform(0.006, 0.09)),
+            offset=float(rng.uniform(0.0, 0.004)),
+            spin=float(rng.uniform(0.0, 4.0)),
+            rel_speed=float(rng.uniform(0.0, 0.01)),
+            seed=seed,
+            design=design,
+            **kw,
+        )
+        gm = build_model(sc)
+        text_model = mujoco.MjModel.from_xml_string(gm.xml)
+        assert text_model.npair == gm.link_geoms.size  # the default contact model's pairs
+        rigid_pad_impedance(text_model, gm.rock_body)  # set after compiling, on both
+        assert np.array_equal(mjb(gm.model), mjb(text_model))
+        q = rng.uniform(0.0, 1.5, gm.shape)
+        held = build_held_model(gm, q).model
+        text = build_mjcf(sc, gm.rock, held=q)
+        assert np.array_equal(mjb(held), mjb(mujoco.MjModel.from_xml_string(text)))

@@ -99,10 +99,12 @@ def test_a_daughter_that_never_left_is_free_again(monkeypatch):
 
 
 def test_default_scenario_samples_per_week():
-    """README: `ejecta mission days scenarios/mission_default.toml` returns 23.5 samples/week for
+    """README: `ejecta mission days scenarios/mission_default.toml` returns 22.0 samples/week for
     the default fleet (7 daughters, one grappler member each; 7 days x 2 replicates; Garwood 95 %
-    [17.3, 31.3]); goal of issue 16: >= 20 with <= 8 daughters. Seeded, so the count is exact;
-    it may only improve."""
+    [16.0, 29.5]); goal of issue 16: >= 20 with <= 8 daughters. Seeded, so the count is exact;
+    it may only improve. (23.5 on the grappler envelope of MuJoCo's compile-time contact
+    weights, whose rock contacts were softer than the rigid-pad calibration; the envelope of
+    the default ``sim.contact_model = "rigid_pad"`` costs 3 samples in two weeks.)"""
     import json
     from pathlib import Path
 
@@ -117,7 +119,7 @@ def test_default_scenario_samples_per_week():
         sum(run_days_task(sj, name, r).column("success").to_pylist()) / (scen.days.days / 7.0)
         for r in range(scen.days.replicates)
     ]
-    assert float(np.mean(per_week)) >= 23.5
+    assert float(np.mean(per_week)) >= 22.0
 
 
 def test_days_command_prints_the_default_first(tmp_path):
@@ -148,9 +150,10 @@ def test_days_command_prints_the_default_first(tmp_path):
 
 def test_default_scenario_on_launches_the_search_never_saw():
     """README / closing note: the shipped design on the validation replicates 2..5 (7 days each,
-    launches the design search did not score it on) returns 27.75 samples/week (111 samples,
-    Garwood 95 % [22.8, 33.4], the search's own validation figure). Goal of issue 16: >= 20 with
-    <= 8 daughters, here on the lower bound. Seeded: the count may only improve."""
+    launches the design search did not score it on) returns 26.75 samples/week (107 samples,
+    Garwood 95 % [21.9, 32.3]; the search's own validation figure was 27.75, 111 samples, on the
+    envelope of MuJoCo's compile-time contact weights). Goal of issue 16: >= 20 with <= 8
+    daughters, here on the lower bound. Seeded: the count may only improve."""
     import json
     from pathlib import Path
 
@@ -164,5 +167,5 @@ def test_default_scenario_on_launches_the_search_never_saw():
     samples = sum(
         sum(run_days_task(sj, name, r).column("success").to_pylist()) for r in range(2, 6)
     )
-    assert samples >= 111
+    assert samples >= 107
     assert poisson_rate_interval(samples, 4.0)[0] >= 20.0

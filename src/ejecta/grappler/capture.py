@@ -175,26 +175,36 @@ def pull_displacements(
     ``controller.pull_time``. Works on any scene with a rock and a bus body (the held scene of
     :func:`cage_test`, or the full scene with its joints locked). MuJoCo's own step time of
     each pull [s] is appended to ``mujoco_seconds`` when given.
+
+    The pulls run in ``saved`` itself, each restarted from its integration state (which alone
+    sets what ``mj_step`` does: the same displacements as from a fresh copy, bit for bit,
+    ``tests/grappler/test_grappler_held.py``); ``saved`` is left in that state, recomputed.
     """
     mass = float(m.body_mass[rock_body])
     n_steps = max(1, round(controller.pull_time / m.opt.timestep))
     disp = np.zeros(len(PULL_DIRECTIONS))
-    work = mujoco.MjData(m)
+    what = mujoco.mjtState.mjSTATE_INTEGRATION
+    state = np.empty(mujoco.mj_stateSize(m, what))
+    mujoco.mj_getState(m, saved, state, what)
+    r_bus0 = saved.xmat[bus_body].reshape(3, 3).copy()
+    r0 = r_bus0.T @ (saved.xipos[rock_body] - saved.xpos[bus_body])
+    work = saved
     for i, u_s in enumerate(PULL_DIRECTIONS):
-        mujoco.mj_copyData(work, m, saved)
-        r_bus = work.xmat[bus_body].reshape(3, 3)
-        r0 = r_bus.T @ (work.xipos[rock_body] - work.xpos[bus_body])
-        f_n = r_bus @ (mass * controller.pull_accel * u_s)
+        if i:
+            mujoco.mj_setState(m, work, state, what)
+        f_n = r_bus0 @ (mass * controller.pull_accel * u_s)
         work.xfrc_applied[:] = 0.0
         work.xfrc_applied[rock_body, :3] = f_n
         work.xfrc_applied[bus_body, :3] = -f_n
-        t0 = step_seconds(work)  # the copy carries the saved state's timer
+        t0 = step_seconds(work)
         mujoco.mj_step(m, work, n_steps)
         if mujoco_seconds is not None:
             mujoco_seconds.append(step_seconds(work) - t0)
         r_bus = work.xmat[bus_body].reshape(3, 3)
         r1 = r_bus.T @ (work.xipos[rock_body] - work.xpos[bus_body])
         disp[i] = float(np.linalg.norm(r1 - r0))
+    mujoco.mj_setState(m, saved, state, what)
+    mujoco.mj_forward(m, saved)
     return disp
 
 

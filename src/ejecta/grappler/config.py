@@ -244,12 +244,17 @@ class SimConfig(StrictModel):
     )
     gravity: Literal["zero", "bennu"] = "zero"
     friction: float = Field(0.6, ge=0.0, le=2.0, description="sliding friction coefficient [-]")
-    rigid_lock_contacts: bool = Field(
-        False,
-        description="study option: a link held rigid with the bus by locked joints takes the "
-        "bus's inverse weights in MuJoCo's contact regulariser (its rock contacts as stiff as "
-        "the rigid-pad calibration assumes; switching weights makes lock-torque spikes); "
-        "False: MuJoCo's compile-time weights (ejecta.grappler.model, 'Locked links')",
+    contact_model: Literal["rigid_pad", "compiled", "locked_links_as_bus", "all_links_as_bus"] = (
+        Field(
+            "rigid_pad",
+            description="how MuJoCo regularises the links' contacts (ejecta.grappler.model, "
+            "'Contact model'): 'rigid_pad', explicit rock-link pairs whose impedance makes the "
+            "regulariser that of the rock on a rigidly held pad, the calibration of the contact "
+            "time constant (a worm drive is not back-drivable); study options: 'compiled', "
+            "MuJoCo's compile-time weights (a link's own light inertia); "
+            "'locked_links_as_bus', a link held rigid by locked joints weighs as the bus, "
+            "switched as it locks; 'all_links_as_bus', every link weighs as the bus",
+        )
     )
 
 

@@ -28,15 +28,17 @@ compression to half the Hertzian impact duration (:func:`hertz_impact`) at the l
 speed.
 
 Convergence (``tests/grappler/test_grappler_convergence.py``, ``benchmarks/bench_grappler.py
---convergence 100``): a single trajectory's peak force is not a converged quantity - halving the
-step moves it by a median 82 % over 100 paper contacts (7 % of the cases within 10 %), and a
-10 um nudge of the rock's initial offset by a median 45 %. Over the population each halving
-lowers the peaks (paired median ratio 0.76 [0.66, 0.97] for h/2 against h; on 40 contacts,
-``--halvings 40``, 0.80 [0.63, 1.02] for h/4 against h/2 and 0.90 [0.81, 1.31] for h/8 against
-h/4; means 249 -> 140 mN): the geometric step over-estimates peak forces (conservative). The peak
-pressure, which the crush test uses (~ F^(1/3)), moves by a median 16 % per case and converges
-over the population: paired median ratios 0.92 [0.89, 0.96] (100 contacts), then 0.95 [0.88,
-1.01] and 0.97 [0.95, 1.03] (40 contacts) per halving.
+--convergence 100 --halvings 40``, the default contact model ``"rigid_pad"``): a single
+trajectory's peak force is not a converged quantity - halving the step moves it by a median
+79 % over 100 paper contacts (14 % of the cases within 10 %), and a 10 um nudge of the rock's
+initial offset by a median 44 %: which link squeezes the rock against a locked one, and when, is
+chaotic. Over the population the peaks show no trend with the step: paired median ratios 0.86
+[0.62, 1.02] for h/2 against h (100 contacts); on 40 contacts 1.05 [0.82, 1.22], 0.76 [0.54,
+0.85] and 1.28 [0.91, 1.57] per halving to h/8 (means 531, 425, 375, 399 mN). Sampling is not
+the cause: the force averaged over each period's substeps instead of its last one moves alike.
+The peak pressure, which the crush test uses (~ F^(1/3)), moves by a median 16 % per case and
+converges over the population: paired median ratios 0.94 [0.90, 0.99] (100 contacts), then
+0.97, 0.94 and 0.99 (40 contacts) per halving.
 """
 
 from __future__ import annotations

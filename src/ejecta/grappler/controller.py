@@ -69,15 +69,38 @@ class Log:
 
     Rows are filled by :func:`ejecta.grappler.kernels.post_step`; the capacity doubles when it
     runs out. Full ``qpos`` snapshots are kept every ``record_every`` steps (``qpos``,
-    ``qpos_t``).
+    ``qpos_t``), in preallocated rows too: the compiled stretches write them without returning
+    to Python (:func:`ejecta.grappler.kernels.period_stretch_t`), which takes the one that
+    finds them full (:meth:`add_snapshot` grows them).
     """
 
-    def __init__(self, n_joints: int, capacity: int = 1024) -> None:
+    def __init__(self, n_joints: int, capacity: int = 1024, n_qpos: int = 0) -> None:
         self.n = 0
         self.rows = kernels.log_rows(max(16, int(capacity)), n_joints)
         self.rows_t = tuple(self.rows)  # the same arrays as a plain tuple, for the kernels
-        self.qpos: list[np.ndarray] = []
-        self.qpos_t: list[float] = []
+        self.snap_qpos = np.zeros((max(16, int(capacity) // 8), n_qpos))
+        self.snap_t = np.zeros(self.snap_qpos.shape[0])
+        self.n_snap = np.zeros(1, dtype=np.int64)  # an array: the kernels count in it
+
+    def add_snapshot(self, qpos: np.ndarray, t: float) -> None:
+        """Keep a ``qpos`` snapshot at time ``t`` [s], growing the rows when full."""
+        k = int(self.n_snap[0])
+        if k == self.snap_t.shape[0]:
+            self.snap_qpos = np.concatenate([self.snap_qpos, np.zeros_like(self.snap_qpos)])
+            self.snap_t = np.concatenate([self.snap_t, np.zeros_like(self.snap_t)])
+        self.snap_qpos[k] = qpos
+        self.snap_t[k] = t
+        self.n_snap[0] = k + 1
+
+    @property
+    def qpos(self) -> np.ndarray:
+        """The ``qpos`` snapshots ((n, nq); a view)."""
+        return self.snap_qpos[: int(self.n_snap[0])]
+
+    @property
+    def qpos_t(self) -> np.ndarray:
+        """Their times [s] ((n,); a view)."""
+        return self.snap_t[: int(self.n_snap[0])]
 
     def next_row(self) -> int:
         """Index of the next row, growing the arrays when full."""
@@ -89,8 +112,8 @@ class Log:
     def arrays(self) -> dict[str, np.ndarray]:
         """The log as numpy arrays (one row per control step; copies)."""
         out = {k: v[: self.n].copy() for k, v in self.rows._asdict().items()}
-        out["qpos"] = np.asarray(self.qpos)
-        out["qpos_t"] = np.asarray(self.qpos_t)
+        out["qpos"] = self.qpos.copy()
+        out["qpos_t"] = self.qpos_t.copy()
         return out
 
 
@@ -225,7 +248,7 @@ class CaptureController:
         self._work = np.zeros(2)
         c = self.cfg.controller
         periods = (c.t_max + c.close_time + c.hold_time_max + 2.0) / self.dt
-        self.log = Log(self.q.size, capacity=min(int(periods) + 2, 1024))
+        self.log = Log(self.q.size, capacity=min(int(periods) + 2, 1024), n_qpos=self.m.nq)
         self._tick = 0
         self._escaped = False
         # (ripple, Links, Deploy, DeployParams) as plain tuples, once deploying
@@ -289,7 +312,7 @@ class CaptureController:
             float(self.kp),
             float(self.kv),
             float(dr.holding_torque),
-            bool(cfg.sim.rigid_lock_contacts),
+            cfg.sim.contact_model == "locked_links_as_bus",
             int(gm.bus_body),
             int(gm.shape[1]),
         )
@@ -530,8 +553,7 @@ class CaptureController:
         )
         lg.n = row + 1
         if self._tick % self.record_every == 0:
-            lg.qpos.append(d.qpos.copy())
-            lg.qpos_t.append(d.time)
+            lg.add_snapshot(d.qpos, d.time)
         self._tick += 1
 
     def advance(self, t_limit: float = math.inf) -> None:
@@ -568,15 +590,15 @@ class CaptureController:
             clock,
             self._tick,
             self.record_every,
+            (lg.snap_qpos, lg.snap_t, lg.n_snap),
             self._scratch,
         )
         lg.n += n
         self._tick += n
         if n:
             self._escaped = bool(escaped)
-        if outcome == kernels.AFTER_PERIOD and flag:
-            lg.qpos.append(self.d.qpos.copy())
-            lg.qpos_t.append(self.d.time)
+        if outcome == kernels.AFTER_PERIOD and flag:  # a snapshot that found the rows full
+            lg.add_snapshot(self.d.qpos, self.d.time)
         elif outcome == kernels.DEPLOY_EVENT:  # the period's deployment step ran: finish it
             self._after_deploy(bool(flag), self.time)
             self._period()

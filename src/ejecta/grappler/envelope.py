@@ -596,8 +596,8 @@ def family_meta(grid: dict[str, tuple[float, ...]], rocks: int, root_seed: int) 
         "cell_design": "each diameter node measured with default_design_for(diameter)",
         "interval": "Wilson score 95 %",
         "success": "caged (9 pulls) and damped and not crushed (Hertz peak pressure <= strength)",
-        "contact_model": "sim.rigid_lock_contacts = "
-        f"{GrappleScenario().sim.rigid_lock_contacts} (ejecta.grappler.model, 'Locked links')",
+        "contact_model": f"sim.contact_model = {GrappleScenario().sim.contact_model!r} "
+        "(ejecta.grappler.model, 'Contact model')",
         "rock": "irregular hull, seeded shape/attitude, offset and tilt azimuths seeded; "
         "tilt = misalign_deg",
         "command": "ejecta grapple envelope --design default --out "

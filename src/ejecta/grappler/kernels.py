@@ -241,7 +241,8 @@ def write_commands(
     drv: DriveState, js: Joints, v: Commands, servo: Servo
 ) -> None:  # pragma: no cover
     """Joint locks (held joints), lock angles, servo set-points, force limits and gains, and
-    the contact weights of links held rigid (``servo.rigid_lock_contacts``)."""
+    the contact weights of links held rigid (``servo.rigid_lock_contacts``: the study option
+    ``sim.contact_model = "locked_links_as_bus"``)."""
     for j in range(drv.setpoint.shape[0]):
         e = js.lock[j]
         a = js.act[j]
@@ -579,10 +580,10 @@ def deploy_linkwise_t(lk: tuple, ds: tuple, p: tuple) -> bool:  # pragma: no cov
 # Each period is the Python loop's period, operation for operation
 # (tests/grappler/test_grappler_compiled_loop.py holds the two bit-identical).
 
-#: Stretch outcomes: stopped after a complete period (a snapshot is due, the rock escaped or
-#: the time limit passed); the next period's deployment step ran and its transition is the
-#: caller's; stopped before the next period, which the caller runs (the hold ends, the log is
-#: full).
+#: Stretch outcomes: stopped after a complete period (a snapshot is due and its rows are
+#: full, the rock escaped or the time limit passed); the next period's deployment step ran and
+#: its transition is the caller's; stopped before the next period, which the caller runs (the
+#: hold ends, the log is full).
 AFTER_PERIOD, DEPLOY_EVENT, YIELD = 0, 1, 2
 
 
@@ -632,6 +633,7 @@ def period_stretch_t(
     clock: tuple,
     tick0: int,
     record_every: int,
+    snaps: tuple,
     scr_t: tuple,
 ) -> tuple[int, int, bool, bool]:  # pragma: no cover - compiled
     """Control periods of the deployment (``state`` 1) or the hold (3) from log row ``n0`` on,
@@ -641,10 +643,12 @@ def period_stretch_t(
     parameters), or the hold's end test - then :func:`pre_step`, ``n_sub`` MuJoCo steps and
     :func:`post_step`. ``clock`` is (deployment start, deployment time limit, hold start,
     hold_time, hold_time_max, damped rate, damped speed, run time limit) [s, rad/s, m/s];
-    ``tick0`` the controller's period count.
+    ``tick0`` the controller's period count. Every ``record_every`` periods ``qpos`` is kept in
+    ``snaps`` (rows (k, nq), times (k,), the count (1,)), the log's snapshot rows.
 
     Returns (periods completed, outcome, flag, escaped): after :data:`AFTER_PERIOD` the flag
-    says a snapshot is due, after :data:`DEPLOY_EVENT` that the deployment is complete.
+    says a snapshot is due that found the rows full (the caller grows them and takes it),
+    after :data:`DEPLOY_EVENT` that the deployment is complete.
     """
     lay = mjcall.Layout(*lay_t)
     drv, dp, js = DriveState(*pre[0]), DriveParams(*pre[1]), Joints(*pre[2])
@@ -653,6 +657,7 @@ def period_stretch_t(
     p, log = Sensing(*p_t), LogRows(*log_t)
     lk, ds, dpar = Links(*dep[0]), Deploy(*dep[1]), DeployParams(*dep[2])
     scr = mjcall.Scratch(*scr_t)
+    snap_q, snap_t, n_snap = snaps
     t_deploy, t_max, t_state, hold_time, hold_time_max, rate_ok, speed_ok, t_limit = clock
     n = n0
     tick = tick0
@@ -686,5 +691,11 @@ def period_stretch_t(
         n += 1
         snap = tick % record_every == 0
         tick += 1
+        if snap and n_snap[0] < snap_t.shape[0]:
+            k = n_snap[0]
+            snap_q[k, :] = v.qpos
+            snap_t[k] = t
+            n_snap[0] = k + 1
+            snap = False
         if escaped or t > t_limit or snap:
             return n - n0, AFTER_PERIOD, snap, escaped

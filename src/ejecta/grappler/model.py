@@ -30,20 +30,30 @@ servo and that time constant (:func:`geometric_timestep`), and the joint locks a
 constraints of two steps (:func:`lock_timeconst`). While every drive is locked the arms are one
 rigid body with the bus: :func:`build_held_model` compiles that scene (the cage test's).
 
-Locked links (issue 14; ``benchmarks/bench_grappler.py --lock-stiffness`` and ``--lock-study``,
-a known limitation): MuJoCo's soft contact is mass-normalised and takes its regulariser from
-inverse weights computed at compile time (``body_invweight0``), which see a link's own light
-inertia through its hinges and not the worm lock holding it; the locks themselves have a
-two-step time constant on a light link. Contacts on locked links are therefore softer than the
-rigid-pad calibration of :func:`contact_timeconst` assumes: at one configuration the rock's
-contact force is 0.81 N here against 20.4 N with the arms fused with the bus. The study option
-``sim.rigid_lock_contacts`` gives a link whose joints from the ring outwards are all locked the
-bus's inverse weights (:func:`ejecta.grappler.kernels.write_commands`;
-``tests/grappler/test_grappler_lock_contacts.py``): 3.17 N there, and on 100 paper contacts no
-outcome changes while peak forces rise x1.56 and pressures x1.14. It stays off: switching a
-link's weights when it locks gives lock-torque spikes (a drive above its holding limit in 97 of
-the 100 captures, 11 without it) - a consistent model would weight every link as rigid from the
-start, or run the locked phase on the fused scene with the same contact stiffness.
+Contact model (issue 14, ``sim.contact_model``; ``benchmarks/bench_grappler.py --lock-study``):
+MuJoCo's soft contact is mass-normalised and regularises a contact by ``R = (1 - d) / d * (w1 +
+w2)``, with the bodies' inverse weights computed at compile time (``body_invweight0``). A link's
+weight sees its own light inertia through its hinges (45-4300 kg^-1 from base to tip on member
+s, against 740 for a 1.2 cm rock), not the worm drive that holds it, which is not back-drivable,
+locked or driving; the contact time constant was calibrated for the rock on a rigidly held pad
+(:func:`contact_timeconst`). The default ``"rigid_pad"`` makes every rock-link contact an
+explicit pair whose impedance compensates the link's weight, pair by pair
+(:func:`rigid_pad_impedance`): each rock contact regularises as on the scene with the arms fused
+with the bus, within 5 % (``tests/grappler/test_grappler_lock_contacts.py``); link-link and
+link-bus contacts keep MuJoCo's weights. Study options, on 100 paper contacts against the
+default (``--lock-study 100``):
+
+* ``"compiled"`` (MuJoCo's weights; the default until this was measured): no outcome changes,
+  peak forces x0.64 [0.56, 0.73] and pressures x0.86 [0.82, 0.91] - softer than calibrated;
+* ``"locked_links_as_bus"`` (a link held rigid by locked joints weighs as the bus, switched as
+  it locks) and ``"all_links_as_bus"``: the rock's forces as the default's (x1.01, x0.99), but
+  the lock torques read 4-6x the holding limit at the median (up to 100x and 2300x, against
+  0.91 and 4.9x on the default) while the rock's forces barely change: the over-stiff link-link
+  contacts fight the locks, an artefact; the second also crushes 2 rocks at 7.1e5 Pa.
+
+On the default a drive's torque passes its self-locking limit in 46 of those 100 captures
+(11 with MuJoCo's weights): the worm then slips (:mod:`ejecta.grappler.drive`, ``SLIP``), which
+costs no capture there, but the family's holding torque has little margin for the impacts.
 
 Angles are radians: ``<compiler angle="radian"/>`` is written explicitly because MJCF defaults
 to degrees (REFERENCES.md section 6).
@@ -51,8 +61,12 @@ to degrees (REFERENCES.md section 6).
 
 from __future__ import annotations
 
+import json
 import math
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass, field
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -214,7 +228,6 @@ class GrapplerModel:
     """A compiled MuJoCo model plus the indices the controller reads and writes."""
 
     scenario: GrappleScenario
-    xml: str
     model: mujoco.MjModel
     rock: RockGeometry
     bus_body: int
@@ -240,6 +253,11 @@ class GrapplerModel:
         """(n_arms, n_links)."""
         return self.link_geoms.shape
 
+    @property
+    def xml(self) -> str:
+        """The MJCF text of this scene (:func:`build_mjcf`; compiles to :attr:`model`)."""
+        return build_mjcf(self.scenario, self.rock)
+
 
 def _fmt(values: np.ndarray | list[float] | tuple[float, ...]) -> str:
     return " ".join(f"{float(v):.9g}" for v in np.ravel(values))
@@ -248,6 +266,22 @@ def _fmt(values: np.ndarray | list[float] | tuple[float, ...]) -> str:
 def stowed_height(scenario: GrappleScenario) -> float:
     """Height of the top of the stowed arms above the bus face [m]; the rock's gap is above it."""
     return scenario.arms.link_width + 0.001
+
+
+def solid_centroid(points: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Centroid [m] of the solid convex polyhedron with vertices ``points`` ((V, 3)) and
+    triangular ``faces`` ((F, 3) vertex indices, any winding), the origin inside it.
+
+    Sums the tetrahedra from the origin to each face, weighted by six times their volumes. The
+    arithmetic is a plain loop's - each triple product summed left to right, the running sums
+    in face order - so the seeded rocks are bit-identical to the loop it replaces
+    (``tests/grappler/test_grappler_model.py``).
+    """
+    tri = points[faces]
+    a, bxd = tri[:, 0], np.cross(tri[:, 1], tri[:, 2])
+    v6 = np.abs(a[:, 0] * bxd[:, 0] + a[:, 1] * bxd[:, 1] + a[:, 2] * bxd[:, 2])
+    weighted = np.cumsum(v6[:, None] * (tri[:, 0] + tri[:, 1] + tri[:, 2]) / 4.0, axis=0)[-1]
+    return weighted / float(np.cumsum(v6)[-1])
 
 
 def rock_geometry(scenario: GrappleScenario) -> RockGeometry:
@@ -287,17 +321,7 @@ def rock_geometry(scenario: GrappleScenario) -> RockGeometry:
             pts -= pts.mean(axis=0)
             hull = ConvexHull(pts)
             # Centroid of the solid hull, so the mesh frame sits at the centre of mass.
-            c = np.zeros(3)
-            vol = 0.0
-            # (one vectorised cross product; the same per-simplex arithmetic and summation
-            # order as a plain loop, so the seeded rocks are bit-identical to it)
-            tri = pts[hull.simplices]
-            crosses = np.cross(tri[:, 1], tri[:, 2])
-            for a, b, d, bxd in zip(tri[:, 0], tri[:, 1], tri[:, 2], crosses, strict=True):
-                v6 = abs(float(np.dot(a, bxd)))
-                vol += v6
-                c += v6 * (a + b + d) / 4.0
-            pts -= c / vol
+            pts -= solid_centroid(pts, hull.simplices)
             scale = r_eq / (3.0 * hull.volume / (4.0 * math.pi)) ** (1.0 / 3.0)
             vertices = pts * scale
             volume = hull.volume * scale**3
@@ -313,6 +337,23 @@ def rock_geometry(scenario: GrappleScenario) -> RockGeometry:
     return RockGeometry(rc.shape, semi, vertices, quat, z_ext, max_r, volume)
 
 
+def _arm_quat(scenario: GrappleScenario, i_arm: int) -> np.ndarray:
+    """Orientation (w, x, y, z) of arm ``i_arm``'s base link in the bus frame (its azimuth)."""
+    alpha = 2.0 * math.pi * i_arm / scenario.arms.n_arms
+    return np.array([math.cos(alpha / 2), 0.0, 0.0, math.sin(alpha / 2)])
+
+
+def _held_link_quat(q_base: np.ndarray | None, angle: float) -> np.ndarray:
+    """A link's orientation in its parent with the hinge (axis -y) turned by the held
+    ``angle`` [rad] and fixed; ``q_base`` is the base link's mounting (None for outer links)."""
+    turn = np.array([math.cos(0.5 * angle), 0.0, -math.sin(0.5 * angle), 0.0])
+    if q_base is None:
+        return turn
+    out = np.zeros(4)
+    mujoco.mju_mulQuat(out, q_base, turn)
+    return out
+
+
 def _arm_xml(scenario: GrappleScenario, i_arm: int, held: np.ndarray | None = None) -> str:
     """Bodies of arm ``i_arm``; with ``held`` (its joint angles [rad]) the joints are rigid."""
     arms = scenario.arms
@@ -320,7 +361,7 @@ def _arm_xml(scenario: GrappleScenario, i_arm: int, held: np.ndarray | None = No
     r_link = 0.5 * arms.link_width
     z0 = r_link + 0.001  # lie just clear of the face when stowed
     base = (arms.base_radius * math.cos(alpha), arms.base_radius * math.sin(alpha), z0)
-    quat = np.array([math.cos(alpha / 2), 0.0, 0.0, math.sin(alpha / 2)])
+    quat = _arm_quat(scenario, i_arm)
     length = arms.link_length
     lo, hi = arms.q_min - HARD_STOP_MARGIN, arms.q_max + HARD_STOP_MARGIN
     lines: list[str] = []
@@ -328,13 +369,8 @@ def _arm_xml(scenario: GrappleScenario, i_arm: int, held: np.ndarray | None = No
     for k in range(arms.n_links):
         pos = _fmt(base) if k == 0 else f"{length:.9g} 0 0"
         q_body = quat if k == 0 else None
-        if held is not None:  # the hinge (axis -y) turned by the held angle, fixed
-            turn = np.array([math.cos(0.5 * held[k]), 0.0, -math.sin(0.5 * held[k]), 0.0])
-            if q_body is not None:
-                out = np.zeros(4)
-                mujoco.mju_mulQuat(out, q_body, turn)
-                turn = out
-            q_body = turn
+        if held is not None:
+            q_body = _held_link_quat(q_body, float(held[k]))
         q_attr = f' quat="{_fmt(q_body)}"' if q_body is not None else ""
         name = f"a{i_arm}l{k}"
         lines.append(f'{indent * (k + 1)}<body name="{name}" pos="{pos}"{q_attr}>')
@@ -359,6 +395,15 @@ def _arm_xml(scenario: GrappleScenario, i_arm: int, held: np.ndarray | None = No
     return "\n".join(lines)
 
 
+def _rock_position(scenario: GrappleScenario, rock: RockGeometry) -> np.ndarray:
+    """The rock's initial centre in the bus frame [m]: its offset, and its gap above the
+    stowed arms."""
+    rc = scenario.rock
+    n_hat = np.array([math.cos(rc.offset_azimuth), math.sin(rc.offset_azimuth), 0.0])
+    lift = rock.z_extent + rc.gap + stowed_height(scenario)
+    return rc.offset * n_hat + np.array([0.0, 0.0, lift])
+
+
 def _rock_xml(rock: RockGeometry) -> tuple[str, str]:
     """(asset, geom attributes) of the rock."""
     if rock.shape == "sphere":
@@ -370,6 +415,55 @@ def _rock_xml(rock: RockGeometry) -> tuple[str, str]:
         f'    <mesh name="rock_mesh" vertex="{_fmt(rock.vertices)}"/>\n',
         'type="mesh" mesh="rock_mesh"',
     )
+
+
+#: The contacts' impedance (MJCF ``solimp``: d at zero and at full width, width [m], midpoint,
+#: power), the scene default's.
+CONTACT_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
+
+
+def _rock_pairs_xml(scenario: GrappleScenario) -> str:
+    """Contact section of ``sim.contact_model = "rigid_pad"``: one explicit pair of the rock
+    with each link (the dynamic rock-link contacts excluded), the scene default's friction,
+    time constant and impedance; :func:`rigid_pad_impedance` sets each pair's impedance after
+    compiling."""
+    sc = scenario
+    mu = sc.sim.friction
+    solimp = _fmt(CONTACT_SOLIMP)
+    lines = []
+    for i in range(sc.arms.n_arms):
+        for k in range(sc.arms.n_links):
+            name = f"a{i}l{k}"
+            lines.append(f'    <exclude body1="rock" body2="{name}"/>')
+            lines.append(
+                f'    <pair name="p_{name}" geom1="g_rock" geom2="g_{name}" condim="4" '
+                f'friction="{mu:.9g} {mu:.9g} 0.002 0.0001 0.0001" '
+                f'solref="{contact_timeconst(sc):.9g} 1" solimp="{solimp}"/>'
+            )
+    nl = chr(10)
+    return f"  <contact>{nl}{nl.join(lines)}{nl}  </contact>{nl}"
+
+
+def rigid_pad_impedance(m: mujoco.MjModel, rock_body: int) -> None:
+    """Set each rock-link pair's impedance so that MuJoCo's contact regulariser is that of the
+    rock on a rigidly held pad (``sim.contact_model = "rigid_pad"``), in place.
+
+    MuJoCo regularises a contact by ``R = (1 - d) / d * (w_rock + w_link)``, the bodies'
+    compile-time inverse weights (``body_invweight0``); a link's weight sees its own light
+    inertia through its hinges, not the worm drive that holds it (not back-drivable, locked or
+    driving), so ``R`` is up to ~7x that of the rigid pad the contact time constant was
+    calibrated for (:func:`contact_timeconst`). Each pair's ``d`` (at zero and at full width)
+    becomes ``d'`` with ``(1 - d') / d' = (1 - d) / d * w_rock / (w_rock + w_link)``: the same
+    ``R`` as the rock on a body of the bus's weight (``w_bus << w_rock``).
+    """
+    w_rock = float(m.body_invweight0[rock_body, 0])
+    d = np.array(CONTACT_SOLIMP[:2])
+    for p in range(m.npair):
+        bodies = {int(m.geom_bodyid[m.pair_geom1[p]]), int(m.geom_bodyid[m.pair_geom2[p]])}
+        (link,) = bodies - {rock_body}
+        w_link = float(m.body_invweight0[link, 0])
+        x = (1.0 - d) / d * w_rock / (w_rock + w_link)
+        m.pair_solimp[p, :2] = 1.0 / (1.0 + x)
 
 
 def _drive_xml(scenario: GrappleScenario) -> str:
@@ -442,21 +536,22 @@ def build_mjcf(
             f"(half-size {min(bx, by)} m)"
         )
     rc = sc.rock
-    n_hat = np.array([math.cos(rc.offset_azimuth), math.sin(rc.offset_azimuth), 0.0])
-    rock_pos = rc.offset * n_hat + np.array([0.0, 0.0, rock.z_extent + rc.gap + stowed_height(sc)])
+    rock_pos = _rock_position(sc, rock)
     asset, rock_geom = _rock_xml(rock)
     arm_xml = "\n".join(
         _arm_xml(sc, i, None if held is None else held[i]) for i in range(arms.n_arms)
     )
     fuse = ' fusestatic="true"' if held is not None else ""
     tail = _drive_xml(sc) if held is None else ""
+    if held is None and sc.sim.contact_model == "rigid_pad":
+        tail = _rock_pairs_xml(sc) + tail
     return f"""<mujoco model="ejecta_grappler">
   <compiler angle="radian" autolimits="true" inertiafromgeom="true"{fuse}/>
   <option timestep="{sim_timestep(sc):.9g}" gravity="{gravity}" integrator="implicitfast"
           cone="elliptic" impratio="1"/>
   <default>
     <geom contype="1" conaffinity="1" condim="4" friction="{mu:.9g} 0.002 0.0001"
-          solref="{contact_timeconst(sc):.9g} 1" solimp="0.95 0.99 0.001"/>
+          solref="{contact_timeconst(sc):.9g} 1" solimp="{_fmt(CONTACT_SOLIMP[:3])}"/>
   </default>
   <asset>
 {asset}  </asset>
@@ -474,6 +569,97 @@ def build_mjcf(
   </worldbody>
 {tail}</mujoco>
 """
+
+
+def _r9(value: float) -> float:
+    """``value`` as the MJCF text carries it (9 significant digits, :func:`_fmt`): a scene set
+    from a template compiles to the model the text compiles to, bit for bit."""
+    return float(f"{float(value):.9g}")
+
+
+@dataclass
+class _Template:
+    """A parsed scene of one design (and rock shape, held or not); the indices of its compiled
+    model, filled at the first compile (the same for every case: the structure is the same)."""
+
+    spec: mujoco.MjSpec
+    indices: dict[str, Any] = field(default_factory=dict)
+
+
+#: Parsed scenes by :func:`_template_key` (least recently used dropped beyond the size).
+_TEMPLATES: OrderedDict[tuple[str, bool], _Template] = OrderedDict()
+_TEMPLATES_SIZE = 32
+_TEMPLATES_LOCK = threading.Lock()
+
+
+def _template_key(scenario: GrappleScenario, held: bool) -> tuple[str, bool]:
+    """What fixes a scene's structure and design values: everything but the case (the rock
+    other than its shape, the seed, the controller, the step), which :func:`_set_case` sets."""
+    data = scenario.model_dump(mode="json")
+    shape = data.pop("rock")["shape"]
+    del data["seed"], data["controller"], data["sim"]["timestep"]
+    data["rock_shape"] = shape
+    return json.dumps(data, sort_keys=True), held
+
+
+def _set_case(
+    spec: mujoco.MjSpec, sc: GrappleScenario, rock: RockGeometry, held: np.ndarray | None
+) -> None:
+    """Write the case's values into a copy of its scene's template, as :func:`build_mjcf`
+    writes them (rounded as the text is): the step, the contact and lock time constants, the
+    rock's shape, place, attitude and density, and the held joint angles."""
+    spec.option.timestep = _r9(sim_timestep(sc))
+    solref = [_r9(contact_timeconst(sc)), 1.0]
+    for g in spec.geoms:  # every geom takes the scene default's solref
+        g.solref = solref
+    body = spec.body("rock")
+    body.pos = [_r9(x) for x in _rock_position(sc, rock)]
+    body.quat = [_r9(x) for x in rock.quat_wxyz]
+    geom = spec.geom("g_rock")
+    geom.density = _r9(sc.rock.density)
+    if rock.shape == "sphere":
+        geom.size = [_r9(rock.semi_axes[0]), 0.0, 0.0]
+    elif rock.shape == "ellipsoid":
+        geom.size = [_r9(x) for x in rock.semi_axes]
+    else:
+        assert rock.vertices is not None
+        spec.mesh("rock_mesh").uservert = [_r9(x) for x in np.ravel(rock.vertices)]
+    if held is None:
+        lock = [_r9(lock_timeconst(sc)), 1.0]
+        for e in spec.equalities:
+            e.solref = lock
+        for p in spec.pairs:  # sim.contact_model = "rigid_pad"
+            p.solref = solref
+        return
+    for i in range(sc.arms.n_arms):
+        q_base: np.ndarray | None = _arm_quat(sc, i)
+        for k in range(sc.arms.n_links):
+            q = _held_link_quat(q_base, float(held[i, k]))
+            spec.body(f"a{i}l{k}").quat = [_r9(x) for x in q]
+            q_base = None
+
+
+def _compile_scene(
+    sc: GrappleScenario, rock: RockGeometry, held: np.ndarray | None = None
+) -> tuple[mujoco.MjModel, _Template]:
+    """The compiled scene of :func:`build_mjcf` (the same model, bit for bit), from a copy of
+    its design's parsed template with the case's values set: parsing and writing the text
+    were ~1.3 ms of each of a capture's two scenes (issue 14, item 5)."""
+    key = _template_key(sc, held is not None)
+    with _TEMPLATES_LOCK:
+        tpl = _TEMPLATES.get(key)
+        if tpl is not None:
+            _TEMPLATES.move_to_end(key)
+    if tpl is None:
+        tpl = _Template(mujoco.MjSpec.from_string(build_mjcf(sc, rock, held)))
+        with _TEMPLATES_LOCK:
+            _TEMPLATES[key] = tpl
+            while len(_TEMPLATES) > _TEMPLATES_SIZE:
+                _TEMPLATES.popitem(last=False)
+    with _TEMPLATES_LOCK:  # a spec is not to be copied while another thread copies it
+        spec = tpl.spec.copy()
+    _set_case(spec, sc, rock, held)
+    return spec.compile(), tpl
 
 
 @dataclass
@@ -499,19 +685,20 @@ def build_held_model(gm: GrapplerModel, joint_angles: np.ndarray) -> HeldModel:
     (:func:`ejecta.grappler.capture.cage_test`) runs on it, ~2-4x faster a step.
     """
     q = np.asarray(joint_angles, float).reshape(gm.shape)
-    m = mujoco.MjModel.from_xml_string(build_mjcf(gm.scenario, gm.rock, held=q))
-    obj = mujoco.mjtObj
-    bus_j = mujoco.mj_name2id(m, obj.mjOBJ_JOINT, "bus_free")
-    rock_j = mujoco.mj_name2id(m, obj.mjOBJ_JOINT, "rock_free")
-    return HeldModel(
-        model=m,
-        bus_body=mujoco.mj_name2id(m, obj.mjOBJ_BODY, "bus"),
-        rock_body=mujoco.mj_name2id(m, obj.mjOBJ_BODY, "rock"),
-        bus_qpos=int(m.jnt_qposadr[bus_j]),
-        bus_dof=int(m.jnt_dofadr[bus_j]),
-        rock_qpos=int(m.jnt_qposadr[rock_j]),
-        rock_dof=int(m.jnt_dofadr[rock_j]),
-    )
+    m, tpl = _compile_scene(gm.scenario, gm.rock, held=q)
+    if not tpl.indices:
+        obj = mujoco.mjtObj
+        bus_j = mujoco.mj_name2id(m, obj.mjOBJ_JOINT, "bus_free")
+        rock_j = mujoco.mj_name2id(m, obj.mjOBJ_JOINT, "rock_free")
+        tpl.indices = {
+            "bus_body": mujoco.mj_name2id(m, obj.mjOBJ_BODY, "bus"),
+            "rock_body": mujoco.mj_name2id(m, obj.mjOBJ_BODY, "rock"),
+            "bus_qpos": int(m.jnt_qposadr[bus_j]),
+            "bus_dof": int(m.jnt_dofadr[bus_j]),
+            "rock_qpos": int(m.jnt_qposadr[rock_j]),
+            "rock_dof": int(m.jnt_dofadr[rock_j]),
+        }
+    return HeldModel(model=m, **tpl.indices)
 
 
 def held_data(hm: HeldModel, gm: GrapplerModel, d: mujoco.MjData) -> mujoco.MjData:
@@ -541,8 +728,26 @@ def build_model(scenario: GrappleScenario) -> GrapplerModel:
     GrapplerModel
     """
     rock = rock_geometry(scenario)
-    xml = build_mjcf(scenario, rock)
-    m = mujoco.MjModel.from_xml_string(xml)
+    m, tpl = _compile_scene(scenario, rock)
+    if not tpl.indices:
+        tpl.indices = _scene_indices(m, scenario)
+    ix = tpl.indices
+    gm = GrapplerModel(
+        scenario=scenario,
+        model=m,
+        rock=rock,
+        **{k: v.copy() if isinstance(v, np.ndarray | dict) else v for k, v in ix.items()},
+        invweight0=m.body_invweight0.copy(),
+    )
+    if m.npair:
+        rigid_pad_impedance(m, gm.rock_body)
+    if scenario.sim.contact_model == "all_links_as_bus":  # for the whole capture
+        m.body_invweight0[gm.link_bodies.ravel()] = m.body_invweight0[gm.bus_body]
+    return gm
+
+
+def _scene_indices(m: mujoco.MjModel, scenario: GrappleScenario) -> dict[str, Any]:
+    """The controller's indices into a compiled scene (:class:`GrapplerModel`'s fields)."""
     na, nl = scenario.arms.n_arms, scenario.arms.n_links
     shape = (na, nl)
     link_geoms = np.zeros(shape, dtype=np.int64)
@@ -570,11 +775,7 @@ def build_model(scenario: GrappleScenario) -> GrapplerModel:
             g2l[int(gid)] = (i, k)
     bus_j = mujoco.mj_name2id(m, obj.mjOBJ_JOINT, "bus_free")
     rock_j = mujoco.mj_name2id(m, obj.mjOBJ_JOINT, "rock_free")
-    return GrapplerModel(
-        scenario=scenario,
-        xml=xml,
-        model=m,
-        rock=rock,
+    return dict(
         bus_body=mujoco.mj_name2id(m, obj.mjOBJ_BODY, "bus"),
         rock_body=mujoco.mj_name2id(m, obj.mjOBJ_BODY, "rock"),
         rock_geom=mujoco.mj_name2id(m, obj.mjOBJ_GEOM, "g_rock"),
@@ -590,7 +791,6 @@ def build_model(scenario: GrappleScenario) -> GrapplerModel:
         bus_qpos=int(m.jnt_qposadr[bus_j]),
         bus_dof=int(m.jnt_dofadr[bus_j]),
         geom_to_link=g2l,
-        invweight0=m.body_invweight0.copy(),
     )
 
 
