@@ -188,20 +188,19 @@ def pull_displacements(
     mujoco.mj_getState(m, saved, state, what)
     r_bus0 = saved.xmat[bus_body].reshape(3, 3).copy()
     r0 = r_bus0.T @ (saved.xipos[rock_body] - saved.xpos[bus_body])
-    work = saved
     for i, u_s in enumerate(PULL_DIRECTIONS):
         if i:
-            mujoco.mj_setState(m, work, state, what)
+            mujoco.mj_setState(m, saved, state, what)
         f_n = r_bus0 @ (mass * controller.pull_accel * u_s)
-        work.xfrc_applied[:] = 0.0
-        work.xfrc_applied[rock_body, :3] = f_n
-        work.xfrc_applied[bus_body, :3] = -f_n
-        t0 = step_seconds(work)
-        mujoco.mj_step(m, work, n_steps)
+        saved.xfrc_applied[:] = 0.0
+        saved.xfrc_applied[rock_body, :3] = f_n
+        saved.xfrc_applied[bus_body, :3] = -f_n
+        t0 = step_seconds(saved)
+        mujoco.mj_step(m, saved, n_steps)
         if mujoco_seconds is not None:
-            mujoco_seconds.append(step_seconds(work) - t0)
-        r_bus = work.xmat[bus_body].reshape(3, 3)
-        r1 = r_bus.T @ (work.xipos[rock_body] - work.xpos[bus_body])
+            mujoco_seconds.append(step_seconds(saved) - t0)
+        r_bus = saved.xmat[bus_body].reshape(3, 3)
+        r1 = r_bus.T @ (saved.xipos[rock_body] - saved.xpos[bus_body])
         disp[i] = float(np.linalg.norm(r1 - r0))
     mujoco.mj_setState(m, saved, state, what)
     mujoco.mj_forward(m, saved)

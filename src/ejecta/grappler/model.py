@@ -687,18 +687,23 @@ def build_held_model(gm: GrapplerModel, joint_angles: np.ndarray) -> HeldModel:
     q = np.asarray(joint_angles, float).reshape(gm.shape)
     m, tpl = _compile_scene(gm.scenario, gm.rock, held=q)
     if not tpl.indices:
-        obj = mujoco.mjtObj
-        bus_j = mujoco.mj_name2id(m, obj.mjOBJ_JOINT, "bus_free")
-        rock_j = mujoco.mj_name2id(m, obj.mjOBJ_JOINT, "rock_free")
-        tpl.indices = {
-            "bus_body": mujoco.mj_name2id(m, obj.mjOBJ_BODY, "bus"),
-            "rock_body": mujoco.mj_name2id(m, obj.mjOBJ_BODY, "rock"),
-            "bus_qpos": int(m.jnt_qposadr[bus_j]),
-            "bus_dof": int(m.jnt_dofadr[bus_j]),
-            "rock_qpos": int(m.jnt_qposadr[rock_j]),
-            "rock_dof": int(m.jnt_dofadr[rock_j]),
-        }
+        tpl.indices = _free_body_indices(m)
     return HeldModel(model=m, **tpl.indices)
+
+
+def _free_body_indices(m: mujoco.MjModel) -> dict[str, int]:
+    """The bus's and the rock's body ids and free-joint addresses in a compiled scene."""
+    obj = mujoco.mjtObj
+    bus_j = mujoco.mj_name2id(m, obj.mjOBJ_JOINT, "bus_free")
+    rock_j = mujoco.mj_name2id(m, obj.mjOBJ_JOINT, "rock_free")
+    return {
+        "bus_body": mujoco.mj_name2id(m, obj.mjOBJ_BODY, "bus"),
+        "rock_body": mujoco.mj_name2id(m, obj.mjOBJ_BODY, "rock"),
+        "bus_qpos": int(m.jnt_qposadr[bus_j]),
+        "bus_dof": int(m.jnt_dofadr[bus_j]),
+        "rock_qpos": int(m.jnt_qposadr[rock_j]),
+        "rock_dof": int(m.jnt_dofadr[rock_j]),
+    }
 
 
 def held_data(hm: HeldModel, gm: GrapplerModel, d: mujoco.MjData) -> mujoco.MjData:
@@ -773,11 +778,8 @@ def _scene_indices(m: mujoco.MjModel, scenario: GrappleScenario) -> dict[str, An
             sid = mujoco.mj_name2id(m, obj.mjOBJ_SENSOR, f"t_{name}")
             touch_adr[i, k] = m.sensor_adr[sid]
             g2l[int(gid)] = (i, k)
-    bus_j = mujoco.mj_name2id(m, obj.mjOBJ_JOINT, "bus_free")
-    rock_j = mujoco.mj_name2id(m, obj.mjOBJ_JOINT, "rock_free")
     return dict(
-        bus_body=mujoco.mj_name2id(m, obj.mjOBJ_BODY, "bus"),
-        rock_body=mujoco.mj_name2id(m, obj.mjOBJ_BODY, "rock"),
+        **_free_body_indices(m),
         rock_geom=mujoco.mj_name2id(m, obj.mjOBJ_GEOM, "g_rock"),
         link_geoms=link_geoms,
         link_bodies=link_bodies,
@@ -786,10 +788,6 @@ def _scene_indices(m: mujoco.MjModel, scenario: GrappleScenario) -> dict[str, An
         drive_act=drive_act,
         drive_lock=drive_lock,
         touch_adr=touch_adr,
-        rock_qpos=int(m.jnt_qposadr[rock_j]),
-        rock_dof=int(m.jnt_dofadr[rock_j]),
-        bus_qpos=int(m.jnt_qposadr[bus_j]),
-        bus_dof=int(m.jnt_dofadr[bus_j]),
         geom_to_link=g2l,
     )
 
